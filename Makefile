@@ -1,0 +1,51 @@
+# Vehicle powertrain study: Modelica -> FMI 2.0 FMUs -> Python co-simulation.
+# `make test` and `make run` work on a fresh machine: they create the virtual environment first.
+
+PYTHON   ?= python3
+VENV     := .venv
+PY       := $(VENV)/bin/python
+FMU_DIR  := build/fmus
+
+# The FMUs this project defines, as <file name>=<Modelica class> (the one list of them).
+FMU_MODELS := \
+	EngineTC=HMMWV.Subsystems.EngineTC \
+	ATGearbox=HMMWV.Subsystems.ATGearbox \
+	CVT=HMMWV.Subsystems.CVT \
+	Vehicle=HMMWV.Subsystems.Vehicle \
+	VehicleAT=HMMWV.Vehicles.VehicleAT \
+	VehicleCVT=HMMWV.Vehicles.VehicleCVT
+
+FMU_FILES := $(foreach m,$(FMU_MODELS),$(FMU_DIR)/$(firstword $(subst =, ,$(m))).fmu)
+class_of   = $(word 2,$(subst =, ,$(filter $(1)=%,$(FMU_MODELS))))
+EXPORTER   := $(wildcard fmus/*.py fmus/runtime/*.c fmus/runtime/*.h fmus/runtime/fmi2/*.h)
+
+.PHONY: all venv fmus run test bench clean
+all: fmus
+
+venv: $(VENV)/.installed
+$(VENV)/.installed: requirements.txt
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
+	touch $@
+
+fmus: $(FMU_FILES)
+
+# Each FMU depends on the exporter and on the Modelica files its class was built from
+# (listed by the exporter in a .d file), so only what changed is rebuilt.
+$(FMU_DIR)/%.fmu: $(EXPORTER) $(VENV)/.installed
+	@mkdir -p $(FMU_DIR)
+	$(PY) -m fmus build modelica/HMMWV $(call class_of,$*) -o $@ --depfile $(FMU_DIR)/$*.d
+
+-include $(wildcard $(FMU_DIR)/*.d)
+
+run: fmus
+	$(PY) cosim/run.py --compare
+
+test: fmus
+	$(PY) -m pytest -q tests
+
+bench: fmus
+	$(PY) -m benchmarks
+
+clean:
+	rm -rf build results/*.csv results/*.png results/*.json results/*.md

@@ -1,0 +1,202 @@
+"""The exporter's pipeline: Modelica source -> flat model -> sorted, solved equations -> C ->
+FMU.  `translate()` stops at the C source and modelDescription.xml; `build_fmu()` also
+compiles and packages.
+"""
+from __future__ import annotations
+
+import hashlib
+import uuid
+from dataclasses import dataclass
+
+from . import codegen, flatten, ir, model_description, package, solve, structure
+from .errors import ModelError
+
+SOLVER_METHOD = "solver.method"
+SOLVER_STEP = "solver.step"
+
+
+@dataclass
+class Translation:
+    """Everything the packager needs: the C source, the XML, and what they were made from."""
+    model: ir.FlatModel
+    identifier: str
+    model_c: str
+    model_description: str
+    slots: dict
+
+
+def model_identifier(model_name: str) -> str:
+    """FMI modelIdentifier: the last part of the class name, as a C identifier."""
+    return codegen.c_identifier(model_name.split(".")[-1])
+
+
+def translate(path: str, model_name: str) -> Translation:
+    """Translates a Modelica model into model.c and modelDescription.xml.
+    Raises ModelError for a model it cannot take."""
+    model = flatten.load(path, model_name)
+    for name in (SOLVER_METHOD, SOLVER_STEP):
+        if name in model.variables or name.split(".")[0] in {n.split(".")[0] for n in model.variables}:
+            raise ModelError(f"{model_name}: the name {name.split('.')[0]} is reserved for the "
+                             "FMU's solver parameters; rename the model's component")
+    roles = structure.classify(model)
+    types = {name: var.type for name, var in model.variables.items()}
+    for d in roles.derivative_of:
+        types[d] = ir.REAL
+    unknowns = [n for n, k in roles.kind.items() if k in ("u", "d")]
+    eval_blocks = structure.sort_equations(model.equations, unknowns, model.arrays,
+                                           roles.states, f"{model_name}")
+    eval_steps = solve.solve_blocks(eval_blocks, types, model.arrays)
+    init_steps = None
+    if model.initial_equations:
+        free_states = [s for s in roles.states if model.variables[s].fixed is not True]
+        init_blocks = structure.sort_equations(
+            model.equations + model.initial_equations, unknowns + free_states, model.arrays,
+            [s for s in roles.states if s not in free_states],
+            f"the initialization problem of {model_name} (states without fixed=true: "
+            f"{', '.join(free_states) or 'none'})")
+        init_steps = solve.solve_blocks(init_blocks, types, model.arrays)
+    _check_parameters(model, roles)
+
+    slots = _value_references(model, roles)
+    c = codegen.CModel(model, slots, model.arrays)
+    c.state_names = roles.states
+    for k, step in enumerate(s for s in eval_steps + (init_steps or [])
+                             if isinstance(s, solve.NonlinearBlock)):
+        step.index = k + 1
+    max_block = max([len(s.tearing) for s in eval_steps + (init_steps or [])
+                     if isinstance(s, solve.NonlinearBlock)], default=0)
+    guesses = [(n, v.start) for n, v in model.variables.items()
+               if roles.kind[n] not in ("p", "c", "k") and v.start is not None
+               and not isinstance(v.start, ir.Const)]
+    for name, expr in guesses:
+        _require_parameters(model, roles, expr, f"start value of {name}", model.variables[name])
+    dependencies = _dependencies(eval_steps, roles, model)
+    identifier = model_identifier(model_name)
+    xml_without_guid = model_description.render(model, roles, slots, identifier, "{GUID}",
+                                                dependencies)
+    guid = "{" + str(uuid.UUID(hashlib.md5(xml_without_guid.encode()).hexdigest())) + "}"
+    xml = xml_without_guid.replace("{GUID}", guid)
+    model_c = codegen.print_model_c(
+        c, guid, eval_steps, init_steps, _parameter_order(model, roles), guesses, max_block,
+        (slots[SOLVER_METHOD].vr, slots[SOLVER_STEP].vr))
+    return Translation(model, identifier, model_c, xml, slots)
+
+
+def build_fmu(path: str, model_name: str, output: str, *, compile_binary: bool = True) -> Translation:
+    """Builds the FMU file `output` (Co-Simulation and Model Exchange, with sources/ and a
+    binary for this platform).  Returns the Translation.  Raises ModelError for a model the
+    exporter cannot take, package.BuildError if the C compiler fails."""
+    translation = translate(path, model_name)
+    package.write_fmu(translation.identifier, translation.model_c, translation.model_description,
+                      output, compile_binary=compile_binary)
+    return translation
+
+
+# ---- helpers ---------------------------------------------------------------------------
+
+_KIND_OF_ROLE = {"k": "k", "p": "p", "c": "c", "i": "i", "s": "s", "d": "d", "x": "x"}
+
+
+def _value_references(model: ir.FlatModel, roles: structure.Roles) -> dict:
+    """Slots in declaration order per base type; derivatives follow their states' type block;
+    the solver parameters come last."""
+    counters = {ir.REAL: 0, ir.INTEGER: 0, ir.BOOLEAN: 0}
+    slots, macros = {}, set()
+
+    def add(name, vtype, kind):
+        macro = "v_" + codegen.c_identifier(name)
+        while macro in macros:
+            macro += "_"
+        macros.add(macro)
+        slots[name] = codegen.VariableSlot(name, vtype, counters[vtype], kind, macro)
+        counters[vtype] += 1
+
+    for name, var in model.variables.items():
+        role = roles.kind[name]
+        kind = _KIND_OF_ROLE.get(role) or ("o" if var.causality == "output" else "l")
+        add(name, var.type, kind)
+    for state in roles.states:
+        add(structure.derivative_name(state), ir.REAL, "d")
+    add(SOLVER_METHOD, ir.INTEGER, "p")
+    add(SOLVER_STEP, ir.REAL, "p")
+    return slots
+
+
+def _require_parameters(model, roles, expr, what, var):
+    for node in ir.walk(expr):
+        if isinstance(node, ir.Ref) and (node.name == "time" or roles.kind[node.name] not in ("p", "c", "k")):
+            raise ModelError(f"{var.location}: the {what} depends on {node.name}, which is not a "
+                             "parameter")
+
+
+def _check_parameters(model, roles):
+    for name, var in model.variables.items():
+        if roles.kind[name] == "c":
+            _require_parameters(model, roles, var.binding, f"binding of parameter {name}", var)
+
+
+def _parameter_order(model: ir.FlatModel, roles: structure.Roles) -> list:
+    """Calculated parameters in dependency order; raises ModelError on a cycle."""
+    calculated = [n for n, k in roles.kind.items() if k == "c"]
+    depends = {}
+    for n in calculated:
+        refs = set()
+        for node in ir.walk(model.variables[n].binding):
+            if isinstance(node, ir.Ref) and roles.kind.get(node.name) == "c":
+                refs.add(node.name)
+            elif isinstance(node, (ir.ArrayArg, ir.Element)) and node.base in model.arrays:
+                refs.update(e for e in model.arrays[node.base][1] if roles.kind.get(e) == "c")
+        depends[n] = refs
+    order, done, visiting = [], set(), set()
+
+    def visit(n):
+        if n in done:
+            return
+        if n in visiting:
+            raise ModelError(f"{model.variables[n].location}: parameter {n} depends on itself")
+        visiting.add(n)
+        for d in sorted(depends[n]):
+            visit(d)
+        visiting.discard(n)
+        done.add(n)
+        order.append(n)
+
+    for n in calculated:
+        visit(n)
+    return order
+
+
+def _dependencies(steps: list, roles: structure.Roles, model: ir.FlatModel) -> dict:
+    """For every unknown: the states and inputs it depends on (for ModelStructure)."""
+    deps: dict = {}
+    knowns = {n for n, k in roles.kind.items() if k in ("s", "i")}
+
+    def direct(e):
+        found = set()
+        for node in ir.walk(e):
+            names = []
+            if isinstance(node, ir.Ref):
+                names = [node.name]
+            elif isinstance(node, ir.Der):
+                names = [structure.derivative_name(node.name)]
+            elif isinstance(node, (ir.ArrayArg, ir.Element)) and node.base in model.arrays:
+                names = model.arrays[node.base][1]
+            for n in names:
+                if n in knowns:
+                    found.add(n)
+                elif n in deps:
+                    found |= deps[n]
+        return found
+
+    for step in steps:
+        if isinstance(step, solve.Assignment):
+            deps[step.target] = direct(step.value)
+        else:
+            found = set()
+            for eq in step.residuals + [a.equation for a in step.inner]:
+                found |= direct(eq.residual)
+            for n in step.tearing + [a.target for a in step.inner]:
+                deps[n] = found
+    for s in roles.states:
+        deps[s] = {s}
+    return deps

@@ -1,0 +1,525 @@
+"""Where C is printed: the generated model.c of an FMU.
+
+The generated file holds only what is particular to the model - variable macros, the
+Modelica functions, the sorted equations and the residuals of nonlinear blocks - and fills in
+the ModelDefinition of runtime/model.h.  The FMI API, integrators and Newton solver are in the
+shared runtime.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+from . import ir
+from .errors import ModelError
+from .solve import Assignment, NonlinearBlock
+
+_C_MATH = {"abs": "fabs", "sqrt": "sqrt", "sin": "sin", "cos": "cos", "tan": "tan",
+           "asin": "asin", "acos": "acos", "atan": "atan", "atan2": "atan2", "sinh": "sinh",
+           "cosh": "cosh", "tanh": "tanh", "exp": "exp", "log": "log", "log10": "log10",
+           "min": "fmin", "max": "fmax", "floor": "floor", "ceil": "ceil", "sign": "real_sign",
+           "div": "real_div", "mod": "real_mod", "rem": "real_rem"}
+_C_INT_MATH = {"abs": "int_abs", "min": "int_min", "max": "int_max", "sign": "int_sign",
+               "div": "int_div", "mod": "int_mod", "rem": "int_rem"}
+_C_RELATION = {"<": "lt", "<=": "le", ">": "gt", ">=": "ge"}
+_ARRAY = {ir.REAL: "r", ir.INTEGER: "i", ir.BOOLEAN: "b"}
+_C_TYPE = {ir.REAL: "double", ir.INTEGER: "int", ir.BOOLEAN: "int"}
+
+HELPERS = r"""
+/* Integer and sign helpers: Modelica semantics, and no trap on a zero divisor. */
+static inline int int_abs(int a) { return a < 0 ? -a : a; }
+static inline int int_min(int a, int b) { return a < b ? a : b; }
+static inline int int_max(int a, int b) { return a > b ? a : b; }
+static inline int int_sign(int a) { return (a > 0) - (a < 0); }
+static inline int int_div(int a, int b) { return b == 0 ? 0 : a / b; }
+static inline int int_rem(int a, int b) { return b == 0 ? 0 : a % b; }
+static inline int int_mod(int a, int b) { return b == 0 ? 0 : a - (int)floor((double)a / b) * b; }
+static inline double real_sign(double a) { return (double)((a > 0) - (a < 0)); }
+static inline double real_div(double a, double b) { return trunc(a / b); }
+static inline double real_mod(double a, double b) { return a - floor(a / b) * b; }
+static inline double real_rem(double a, double b) { return a - trunc(a / b) * b; }
+/* 0-based offset of a 1-based subscript, clamped into the array so that a bad subscript can
+ * never read outside it; *bad records it for the caller to report. */
+static inline size_t subscript(int index, size_t size, int *bad) {
+    if (index < 1 || (size_t)index > size) { *bad = 1; return index < 1 ? 0 : size - 1; }
+    return (size_t)(index - 1);
+}
+"""
+
+
+def c_identifier(name: str) -> str:
+    """A C identifier for a Modelica name: 'body.v' -> 'body_v', 'der(x)' -> 'der_x',
+    'k[1,2]' -> 'k_1_2'."""
+    text = re.sub(r"[^0-9A-Za-z_]+", "_", name).strip("_")
+    return text or "_"
+
+
+def c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+
+
+def c_comment(text: str) -> str:
+    return text.replace("*/", "* /").replace("\n", " ")
+
+
+@dataclass
+class VariableSlot:
+    name: str
+    type: str
+    vr: int
+    kind: str            # model.h kind character
+    macro: str
+
+
+class CModel:
+    """Prints model.c for one model.
+
+    slots: name -> VariableSlot for every variable including derivatives and the solver
+    parameters; arrays: array name -> (shape, element names)."""
+
+    def __init__(self, model: ir.FlatModel, slots: dict, arrays: dict):
+        self.model = model
+        self.slots = slots
+        self.arrays = arrays
+        self.used_functions: list = []
+        self._function_names = {}
+
+    # ---- types ----
+    def type_of(self, e, local_types=None) -> str:
+        if isinstance(e, ir.Const):
+            return e.type
+        if isinstance(e, ir.Ref):
+            return ir.REAL if e.name == "time" else self.slots[e.name].type
+        if isinstance(e, ir.Der):
+            return ir.REAL
+        if isinstance(e, ir.Pre):
+            return self.slots[e.name].type
+        if isinstance(e, ir.Element):
+            return self.slots[self.arrays[e.base][1][0]].type
+        if isinstance(e, (ir.Local, ir.LocalElement)):
+            return local_types[e.name].type
+        if isinstance(e, ir.Size):
+            return ir.INTEGER
+        if isinstance(e, ir.Relation):
+            return ir.BOOLEAN
+        if isinstance(e, ir.Op):
+            if e.op in ("and", "or", "not"):
+                return ir.BOOLEAN
+            if e.op in ("/", "^"):
+                return ir.REAL
+            types = {self.type_of(a, local_types) for a in e.args}
+            return ir.INTEGER if types <= {ir.INTEGER, ir.BOOLEAN} else ir.REAL
+        if isinstance(e, ir.Call):
+            if e.name == "integer":
+                return ir.INTEGER
+            if e.name in _C_INT_MATH and all(self.type_of(a, local_types) == ir.INTEGER
+                                             for a in e.args):
+                return ir.INTEGER
+            return ir.REAL
+        if isinstance(e, ir.FunctionCall):
+            return self.model.functions[e.name].outputs[0].type
+        if isinstance(e, ir.If):
+            types = {self.type_of(v, local_types) for _, v in e.branches}
+            types.add(self.type_of(e.otherwise, local_types))
+            if types == {ir.BOOLEAN}:
+                return ir.BOOLEAN
+            return ir.INTEGER if types <= {ir.INTEGER} else ir.REAL
+        raise TypeError(f"no type for {e!r}")
+
+    # ---- expressions ----
+    def var(self, name: str) -> str:
+        return "m->time" if name == "time" else self.slots[name].macro
+
+    def function_name(self, name: str) -> str:
+        if name not in self._function_names:
+            self._function_names[name] = "fn_" + c_identifier(name)
+            self.used_functions.append(name)
+        return self._function_names[name]
+
+    def expr(self, e, local_types=None) -> str:
+        """C text of an expression (model context if local_types is None)."""
+        x = lambda sub: self.expr(sub, local_types)  # noqa: E731
+        if isinstance(e, ir.Const):
+            if e.type == ir.BOOLEAN:
+                return "1" if e.value else "0"
+            if e.type == ir.INTEGER:
+                return str(int(e.value))
+            value = float(e.value)
+            if value != value:
+                return "NAN"
+            if value in (float("inf"), float("-inf")):
+                return "INFINITY" if value > 0 else "(-INFINITY)"
+            text = repr(value)
+            return f"({text})" if value < 0 else text
+        if isinstance(e, ir.Ref):
+            return self.var(e.name)
+        if isinstance(e, ir.Der):
+            return self.slots[f"der({e.name})"].macro
+        if isinstance(e, ir.Pre):
+            slot = self.slots[e.name]
+            return f"m->pre_{_ARRAY[slot.type]}[{slot.vr}]"
+        if isinstance(e, ir.Local):
+            return "L_" + c_identifier(e.name)
+        if isinstance(e, ir.LocalElement):
+            return self.local_element(e, local_types)
+        if isinstance(e, ir.Size):
+            return f"(int)L_{c_identifier(e.name)}_n{e.dim}"
+        if isinstance(e, ir.Element):
+            return self.element(e)
+        if isinstance(e, ir.Op):
+            if e.op == "neg":
+                return f"(-{x(e.args[0])})"
+            if e.op == "not":
+                return f"(!{x(e.args[0])})"
+            a, b = e.args
+            if e.op == "and":
+                return f"({x(a)} && {x(b)})"
+            if e.op == "or":
+                return f"({x(a)} || {x(b)})"
+            if e.op == "^":
+                if isinstance(b, ir.Const) and b.value == 2:
+                    return f"square({x(a)})"
+                return f"pow({x(a)}, {x(b)})"
+            if e.op == "/":
+                if self.type_of(a, local_types) != ir.REAL and self.type_of(b, local_types) != ir.REAL:
+                    return f"((double){x(a)} / {x(b)})"
+                return f"({x(a)} / {x(b)})"
+            return f"({x(a)} {e.op} {x(b)})"
+        if isinstance(e, ir.Relation):
+            if e.event is not None:
+                return f"rel_{_C_RELATION[e.op]}(m, {e.event}, {x(e.lhs)}, {x(e.rhs)})"
+            op = {"==": "==", "<>": "!="}.get(e.op, e.op)
+            return f"({x(e.lhs)} {op} {x(e.rhs)})"
+        if isinstance(e, ir.Call):
+            args = ", ".join(x(a) for a in e.args)
+            if e.name == "integer":
+                return f"((int)floor({args}))"
+            if self.type_of(e, local_types) == ir.INTEGER:
+                return f"{_C_INT_MATH[e.name]}({args})"
+            return f"{_C_MATH[e.name]}({args})"
+        if isinstance(e, ir.FunctionCall):
+            fn = self.model.functions[e.name]
+            args = []
+            for a, formal in zip(e.args, fn.inputs):
+                args.extend(self.argument(a, formal, local_types))
+            return f"{self.function_name(e.name)}({', '.join(['m'] + args)})"
+        if isinstance(e, ir.If):
+            text = x(e.otherwise)
+            for c, v in reversed(e.branches):
+                text = f"({x(c)} ? {x(v)} : {text})"
+            return text
+        raise ModelError(f"cannot print {type(e).__name__} as C")
+
+    def element(self, e: ir.Element) -> str:
+        shape, names = self.arrays[e.base]
+        first = self.slots[names[0]]
+        offset = " + ".join(
+            f"subscript({self.expr(s)}, {n}, &bad_subscript) * {stride}" if stride != 1
+            else f"subscript({self.expr(s)}, {n}, &bad_subscript)"
+            for s, n, stride in zip(e.subscripts, shape, _strides(shape)))
+        return f"m->{_ARRAY[first.type]}[{first.vr} + {offset}]"
+
+    def local_element(self, e: ir.LocalElement, local_types) -> str:
+        arg = local_types[e.name]
+        base = "L_" + c_identifier(e.name)
+        if len(e.subscripts) == 1:
+            return f"{base}[subscript({self.expr(e.subscripts[0], local_types)}, {base}_n1, bad)]"
+        i, j = (self.expr(s, local_types) for s in e.subscripts)
+        return (f"{base}[subscript({i}, {base}_n1, bad) * {base}_n2 + "
+                f"subscript({j}, {base}_n2, bad)]")
+
+    def argument(self, a, formal: ir.FunctionArg, local_types) -> list:
+        """C arguments for one actual argument: a value, or a pointer and its sizes."""
+        if not formal.ndims:
+            return [self.expr(a, local_types)]
+        ctype = _C_TYPE[formal.type]
+        if a.base is None:   # array literal
+            values = ", ".join(self.expr(v, local_types) for v in a.elements)
+            pointer = f"(const {ctype}[]){{{values}}}"
+        elif local_types is not None:   # an array argument of the calling function
+            base = "L_" + c_identifier(a.base)
+            return [base] + [f"{base}_n{k + 1}" for k in range(formal.ndims)]
+        else:
+            shape, names = self.arrays[a.base]
+            first = self.slots[names[0]]
+            if self.slots[names[0]].type != formal.type:
+                raise ModelError(f"array {a.base} passed as {formal.type} argument {formal.name}")
+            offset = ""
+            if a.row is not None:
+                offset = f" + subscript({self.expr(a.row)}, {shape[0]}, &bad_subscript) * {shape[1]}"
+            pointer = f"&m->{_ARRAY[first.type]}[{first.vr}{offset}]"
+        sizes = [str(n) for n in a.shape]
+        if len(sizes) != formal.ndims:
+            raise ModelError(f"argument {formal.name}: a {len(sizes)}-D array for a "
+                             f"{formal.ndims}-D input")
+        return [pointer] + [f"(size_t){s}" for s in sizes]
+
+    # ---- functions ----
+    def function(self, fn: ir.Function) -> str:
+        local_types = {a.name: a for a in fn.inputs + fn.outputs + fn.locals}
+        params = ["ModelInstance *m"]
+        for a in fn.inputs:
+            base = "L_" + c_identifier(a.name)
+            if a.ndims:
+                params.append(f"const {_C_TYPE[a.type]} *{base}")
+                params += [f"size_t {base}_n{k + 1}" for k in range(a.ndims)]
+            else:
+                params.append(f"{_C_TYPE[a.type]} {base}")
+        out = fn.outputs[0]
+        lines = [f"/* function {fn.name} ({fn.location}) */",
+                 f"static {_C_TYPE[out.type]} {self.function_name(fn.name)}({', '.join(params)}) {{",
+                 "    int bad_subscript = 0, *bad = &bad_subscript;",
+                 f"    {_C_TYPE[out.type]} L_{c_identifier(out.name)} = 0;"]
+        declared = {out.name} | {a.name for a in fn.inputs}
+        for a in fn.locals:
+            if a.name in declared:
+                continue
+            declared.add(a.name)
+            base = "L_" + c_identifier(a.name)
+            if a.ndims:
+                dims = []
+                for k, s in enumerate(a.shape):
+                    if s is None:
+                        raise ModelError(f"{fn.location}: local array {a.name} of {fn.name} needs a size")
+                    lines.append(f"    const size_t {base}_n{k + 1} = (size_t)({self.expr(s, local_types)});")
+                    dims.append(f"{base}_n{k + 1}")
+                lines.append(f"    {_C_TYPE[a.type]} {base}[{' * '.join(dims)}];")
+                lines.append(f"    for (size_t k = 0; k < {' * '.join(dims)}; k++) {base}[k] = 0;")
+            else:
+                lines.append(f"    {_C_TYPE[a.type]} {base} = 0;")
+        body = self.statements(fn.body, local_types, "    ")
+        lines += body
+        if any("goto done;" in line for line in body):
+            lines.append("done:")
+        lines += ["    (void)bad;",
+                  "    if (bad_subscript) model_log_error(m, \"function "
+                  f"{c_comment(fn.name)}: a subscript was out of range\");",
+                  f"    return L_{c_identifier(out.name)};", "}"]
+        return "\n".join(lines)
+
+    def statements(self, body: list, local_types, indent: str) -> list:
+        lines = []
+        x = lambda e: self.expr(e, local_types)  # noqa: E731
+        for st in body:
+            if st.kind == "assign":
+                lines.append(f"{indent}{x(st.target)} = {x(st.value)};")
+            elif st.kind == "for":
+                start, step, stop = (x(v) for v in st.value)
+                var = "L_" + c_identifier(st.target)
+                cmp = "<=" if not (isinstance(st.value[1], ir.Const) and st.value[1].value < 0) else ">="
+                lines.append(f"{indent}for ({var} = {start}; {var} {cmp} {stop}; {var} += {step}) {{")
+                lines += self.statements(st.body, local_types, indent + "    ")
+                lines.append(f"{indent}}}")
+            elif st.kind == "while":
+                lines.append(f"{indent}while ({x(st.value)}) {{")
+                lines += self.statements(st.body, local_types, indent + "    ")
+                lines.append(f"{indent}}}")
+            elif st.kind == "if":
+                for k, (cond, stmts) in enumerate(st.branches):
+                    lines.append(f"{indent}{'if' if k == 0 else '} else if'} ({x(cond)}) {{")
+                    lines += self.statements(stmts, local_types, indent + "    ")
+                if st.otherwise:
+                    lines.append(f"{indent}}} else {{")
+                    lines += self.statements(st.otherwise, local_types, indent + "    ")
+                lines.append(f"{indent}}}")
+            elif st.kind == "return":
+                lines.append(f"{indent}goto done;")
+            elif st.kind == "break":
+                lines.append(f"{indent}break;")
+        return lines
+
+
+    # ---- the model's sorted equations ----
+    def assignment(self, a: Assignment, indent: str) -> list:
+        return [f"{indent}/* {a.equation.location}: {c_comment(a.equation.text)} */",
+                f"{indent}{self.var(a.target)} = {self.expr(a.value)};"]
+
+    def residual_function(self, block: NonlinearBlock) -> str:
+        lines = [f"/* nonlinear block {block.index}: Newton on {', '.join(block.tearing)} */",
+                 f"static int residual_{block.index}(ModelInstance *m, const double *x, "
+                 "double *res) {",
+                 "    int bad_subscript = 0;"]
+        for k, name in enumerate(block.tearing):
+            lines.append(f"    {self.var(name)} = x[{k}];")
+        for a in block.inner:
+            lines += self.assignment(a, "    ")
+        for k, eq in enumerate(block.residuals):
+            lines.append(f"    /* {eq.location}: {c_comment(eq.text)} */")
+            lines.append(f"    res[{k}] = {self.expr(eq.residual)};")
+        lines.append(_subscript_check("    ", f"nonlinear block {block.index}"))
+        lines += ["    return MODEL_OK;", "}"]
+        return "\n".join(lines)
+
+    def solve_call(self, block: NonlinearBlock, indent: str) -> list:
+        n = len(block.tearing)
+        places = sorted({str(eq.location) for eq in block.residuals + [a.equation for a in block.inner]})
+        description = f"block {block.index} ({', '.join(places[:3])}{', ...' if len(places) > 3 else ''})"
+        nominal = ", ".join(repr(float(self.model.variables[v].nominal or 1.0))
+                            if v in self.model.variables else "1.0" for v in block.tearing)
+        names = ", ".join(c_string(v) for v in block.tearing)
+        guess = ", ".join(self.var(v) for v in block.tearing)
+        return [f"{indent}{{   /* nonlinear block {block.index}: {n} unknown(s), "
+                f"{len(block.inner)} computed from them */",
+                f"{indent}    static const double nominal[{n}] = {{{nominal}}};",
+                f"{indent}    static const char *const names[{n}] = {{{names}}};",
+                f"{indent}    double x[{n}] = {{{guess}}};",
+                f"{indent}    if (solve_nonlinear(m, {c_string(description)}, {n}, x, nominal, "
+                f"names, residual_{block.index}) != MODEL_OK) return MODEL_ERROR;",
+                f"{indent}}}"]
+
+    def steps(self, steps: list, indent: str = "    ") -> list:
+        lines = []
+        for step in steps:
+            if isinstance(step, Assignment):
+                lines += self.assignment(step, indent)
+            else:
+                lines += self.solve_call(step, indent)
+        return lines
+
+    def conditions(self, indent: str = "    ") -> list:
+        return [f"{indent}m->cond[{k}] = {self.expr(c)};"
+                for k, c in enumerate(self.model.when_conditions)]
+
+    def when_clauses(self) -> list:
+        lines = []
+        for clause in self.model.when_clauses:
+            lines.append(f"    /* {clause.location}: when */")
+            for k, (conds, assignments) in enumerate(clause.branches):
+                edge = " || ".join(f"(m->cond[{c}] && !m->pre_cond[{c}])" for c in conds)
+                lines.append(f"    {'if' if k == 0 else '} else if'} ({edge}) {{")
+                for target, value in assignments:
+                    lines.append(f"        {self.var(target)} = {self.expr(value)};")
+            lines.append("    }")
+        return lines
+
+
+def _subscript_check(indent: str, where: str) -> str:
+    return (f"{indent}if (bad_subscript) {{ model_log_error(m, \"{where}: a subscript is out of "
+            f"range at t=%g\", m->time); return MODEL_ERROR; }}")
+
+
+def _c_array(ctype: str, name: str, values: list) -> tuple:
+    """A static const array definition and the expression to reference it (NULL if empty)."""
+    if not values:
+        return "", "NULL"
+    body = ",\n    ".join(", ".join(values[k:k + 8]) for k in range(0, len(values), 8))
+    return f"static const {ctype} {name}[{len(values)}] = {{\n    {body}\n}};\n", name
+
+
+def print_model_c(c: CModel, guid: str, eval_steps: list, init_steps,
+                  parameter_order: list, start_guesses: list, max_block: int,
+                  solver_vrs: tuple) -> str:
+    """The whole model.c.  init_steps is None when initialisation is the ordinary evaluation."""
+    model = c.model
+    slots = sorted(c.slots.values(), key=lambda s: (s.type, s.vr))
+    out = [f"/* model.c - generated by fmus from {model.name}. Do not edit: change the Modelica",
+           " * source and rebuild.  The FMI API, integrators and solvers are in the runtime. */",
+           "#include <math.h>", "#include \"model.h\"", HELPERS,
+           "/* ---- variables, by value reference ---- */"]
+    for s in slots:
+        var = model.variables.get(s.name)
+        unit = f" [{var.unit}]" if var is not None and var.unit else ""
+        out.append(f"#define {s.macro} (m->{_ARRAY[s.type]}[{s.vr}])  /* {c_comment(s.name)}{unit} */")
+    out.append("")
+    blocks = [b for b in eval_steps + (init_steps or []) if isinstance(b, NonlinearBlock)]
+    # Residual and model functions reference the Modelica functions: print those first.
+    residuals = [c.residual_function(b) for b in blocks]
+    evaluate = c.steps(eval_steps)
+    conditions = c.conditions()
+    init = c.steps(init_steps) + conditions if init_steps is not None else None
+    whens = c.when_clauses()
+    params = []
+    for name in parameter_order:
+        var = model.variables[name]
+        params.append(f"    {c.var(name)} = {c.expr(var.binding)};  /* {c_comment(name)} */")
+    guesses = [f"    {c.var(name)} = {c.expr(expr)};" for name, expr in start_guesses]
+    functions = []
+    k = 0
+    while k < len(c.used_functions):      # functions can call functions
+        functions.append(c.function(model.functions[c.used_functions[k]]))
+        k += 1
+    if functions:
+        out.append("/* ---- Modelica functions ---- */")
+        out.extend(_prototype(f) for f in functions)
+        out += [""] + functions + [""]
+    out += residuals
+    out += ["", "static void set_start_values(ModelInstance *m) {"]
+    for s in slots:
+        var = model.variables.get(s.name)
+        value = "0"
+        if var is not None and isinstance(var.start, ir.Const):
+            value = c.expr(ir.Const(var.start.value, s.type) if s.type != ir.BOOLEAN
+                           else ir.Const(bool(var.start.value), ir.BOOLEAN))
+        elif s.vr == solver_vrs[0] and s.type == ir.INTEGER:
+            value = "SOLVER_ROSENBROCK23"
+        out.append(f"    {s.macro} = {value};")
+    out += ["}", "", "static int calculate_parameters(ModelInstance *m) {",
+            "    int bad_subscript = 0;"] + params + [
+            _subscript_check("    ", "calculated parameters"), "    return MODEL_OK;", "}", "",
+            "static int evaluate(ModelInstance *m) {", "    int bad_subscript = 0;"] + evaluate + \
+        conditions + [_subscript_check("    ", "evaluation"), "    return MODEL_OK;", "}", "",
+                      "static int initialize(ModelInstance *m) {",
+                      "    int bad_subscript = 0;",
+                      "    /* start values that depend on parameters (initial values of fixed "
+                      "states, guesses of the others) */"] + guesses
+    if init is None:
+        out += [_subscript_check("    ", "initial values"), "    return evaluate(m);", "}", ""]
+    else:
+        out += init + [_subscript_check("    ", "initialization"), "    return MODEL_OK;", "}", ""]
+    out += ["static int fire_when_clauses(ModelInstance *m) {",
+            "    int bad_subscript = 0;"] + whens + [
+            _subscript_check("    ", "when-clauses"), "    return MODEL_OK;", "}", ""]
+    # The ModelDefinition
+    defs = []
+    state_vrs = [str(c.slots[s].vr) for s in c.state_names]
+    der_vrs = [str(c.slots[f"der({s})"].vr) for s in c.state_names]
+    text, states_ref = _c_array("fmi2ValueReference", "state_vrs", state_vrs)
+    defs.append(text)
+    text, ders_ref = _c_array("fmi2ValueReference", "derivative_vrs", der_vrs)
+    defs.append(text)
+    refs = {}
+    for t in (ir.REAL, ir.INTEGER, ir.BOOLEAN):
+        of_type = [s for s in slots if s.type == t]
+        text, refs[t] = _c_array("char *const", f"{_ARRAY[t]}_names",
+                                 [c_string(s.name) for s in of_type])
+        defs.append(text.replace("static const char *const", "static const char *const"))
+        kinds = "".join(s.kind for s in of_type)
+        refs[t + "kinds"] = c_string(kinds)
+    out += [d for d in defs if d]
+    counts = {t: sum(1 for s in slots if s.type == t) for t in (ir.REAL, ir.INTEGER, ir.BOOLEAN)}
+    out += ["const ModelDefinition MODEL = {",
+            f"    .guid = {c_string(guid)},",
+            f"    .n_reals = {counts[ir.REAL]}, .n_integers = {counts[ir.INTEGER]}, "
+            f".n_booleans = {counts[ir.BOOLEAN]},",
+            f"    .n_states = {len(state_vrs)}, .state_vrs = {states_ref}, "
+            f".derivative_vrs = {ders_ref},",
+            f"    .n_event_indicators = {model.n_relations}, "
+            f".n_when_conditions = {len(model.when_conditions)},",
+            f"    .max_block_size = {max_block},",
+            f"    .real_kinds = {refs[ir.REAL + 'kinds']}, .integer_kinds = {refs[ir.INTEGER + 'kinds']}, "
+            f".boolean_kinds = {refs[ir.BOOLEAN + 'kinds']},",
+            f"    .real_names = {refs[ir.REAL]}, .integer_names = {refs[ir.INTEGER]}, "
+            f".boolean_names = {refs[ir.BOOLEAN]},",
+            f"    .solver_method_vr = {solver_vrs[0]}, .solver_step_vr = {solver_vrs[1]},",
+            "    .set_start_values = set_start_values,",
+            "    .calculate_parameters = calculate_parameters,",
+            "    .initialize = initialize,",
+            "    .evaluate = evaluate,",
+            "    .fire_when_clauses = fire_when_clauses,",
+            "};", ""]
+    return "\n".join(out)
+
+
+def _prototype(function_text: str) -> str:
+    for line in function_text.splitlines():
+        if line.startswith("static "):
+            return line.rstrip(" {") + ";"
+    raise ValueError("no function header")
+
+
+def _strides(shape):
+    strides, acc = [], 1
+    for n in reversed(shape):
+        strides.insert(0, acc)
+        acc *= n
+    return strides

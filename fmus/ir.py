@@ -1,0 +1,326 @@
+"""The exporter's intermediate representation: a flat, scalar model.
+
+`flatten.py` builds it from rumoca's flattened model; `structure.py` sorts its equations;
+`codegen.py` prints it as C.  Expressions are immutable trees of the node classes below.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Optional, Union
+
+REAL, INTEGER, BOOLEAN = "Real", "Integer", "Boolean"
+
+
+@dataclass(frozen=True)
+class Location:
+    """A place in the Modelica source, for error messages."""
+    file: str
+    line: int
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}"
+
+
+# ---- expressions ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Const:
+    value: Union[float, int, bool]
+    type: str = REAL
+
+
+@dataclass(frozen=True)
+class Ref:
+    """A scalar model variable by its flat name (array elements as 'x[2]' or 'k[1,3]'),
+    or the built-in 'time'."""
+    name: str
+
+
+@dataclass(frozen=True)
+class Der:
+    """der(state)."""
+    name: str
+
+
+@dataclass(frozen=True)
+class Pre:
+    """pre(discrete variable)."""
+    name: str
+
+
+@dataclass(frozen=True)
+class Op:
+    """Arithmetic or logical operator: + - * / ^ neg and or not."""
+    op: str
+    args: tuple
+
+
+@dataclass(frozen=True)
+class Relation:
+    """A comparison.  `event` is the index of its event indicator, or None inside noEvent,
+    smooth, functions and when-free Integer comparisons that cannot cross continuously."""
+    op: str  # < <= > >= == <>
+    lhs: object
+    rhs: object
+    event: Optional[int] = None
+
+
+@dataclass(frozen=True)
+class Call:
+    """A built-in mathematical function (sin, abs, min, ...)."""
+    name: str
+    args: tuple
+
+
+@dataclass(frozen=True)
+class FunctionCall:
+    """A call of a Modelica function of the model; array arguments are ArrayArg."""
+    name: str
+    args: tuple
+
+
+@dataclass(frozen=True)
+class ArrayArg:
+    """A whole array (or a row of a 2-D array) passed to a function.
+    base: flat name of the array variable; row: subscript expression for `a[row, :]`, or None;
+    elements: for an array literal, the element expressions instead of a variable."""
+    base: Optional[str]
+    shape: tuple
+    row: object = None
+    elements: tuple = ()
+
+
+@dataclass(frozen=True)
+class Element:
+    """An element of a parameter or discrete array with subscripts known only at run time
+    (e.g. `ratios[gear]`).  The subscripts are 1-based expressions."""
+    base: str
+    shape: tuple
+    subscripts: tuple
+
+
+@dataclass(frozen=True)
+class If:
+    branches: tuple  # ((condition, value), ...)
+    otherwise: object
+
+
+# Function bodies only
+@dataclass(frozen=True)
+class Local:
+    """A function's input, output or local variable."""
+    name: str
+
+
+@dataclass(frozen=True)
+class LocalElement:
+    name: str
+    subscripts: tuple
+
+
+@dataclass(frozen=True)
+class Size:
+    name: str
+    dim: int
+
+
+Expr = Union[Const, Ref, Der, Pre, Op, Relation, Call, FunctionCall, ArrayArg, Element, If,
+             Local, LocalElement, Size]
+
+
+def children(e) -> tuple:
+    """The sub-expressions of e."""
+    if isinstance(e, Op):
+        return e.args
+    if isinstance(e, Relation):
+        return (e.lhs, e.rhs)
+    if isinstance(e, (Call, FunctionCall)):
+        return e.args
+    if isinstance(e, If):
+        return tuple(x for pair in e.branches for x in pair) + (e.otherwise,)
+    if isinstance(e, ArrayArg):
+        return e.elements + ((e.row,) if e.row is not None else ())
+    if isinstance(e, (Element, LocalElement)):
+        return e.subscripts
+    return ()
+
+
+def walk(e):
+    """Yields e and all its sub-expressions, depth first."""
+    yield e
+    for c in children(e):
+        yield from walk(c)
+
+
+# ---- the flat model ------------------------------------------------------------------------
+
+@dataclass
+class Variable:
+    name: str                    # flat scalar name, e.g. 'body.v' or 'tab[2]'
+    type: str                    # REAL, INTEGER, BOOLEAN
+    variability: str             # 'constant', 'parameter', 'discrete', 'continuous'
+    causality: str               # 'input', 'output', 'local'
+    start: object = None         # expression or None
+    fixed: Optional[bool] = None
+    binding: object = None       # parameter binding expression
+    unit: Optional[str] = None
+    display_unit: Optional[str] = None
+    description: Optional[str] = None
+    min: Optional[float] = None
+    max: Optional[float] = None
+    nominal: Optional[float] = None
+    array: Optional[str] = None  # name of the array this element belongs to
+    location: Optional[Location] = None
+
+
+@dataclass
+class Equation:
+    residual: object             # expression that equals zero
+    location: Optional[Location]
+    text: str                    # short human-readable form, for messages
+
+
+@dataclass
+class WhenClause:
+    """One `when` (with its `elsewhen` branches): ((conditions, assignments), ...).
+    conditions: indices into the model's when-condition list; assignments: ((target, expr), ...)."""
+    branches: list
+    location: Optional[Location]
+
+
+@dataclass
+class Statement:
+    kind: str                    # 'assign', 'for', 'while', 'if'
+    target: object = None        # Local or LocalElement for 'assign'; loop variable name for 'for'
+    value: object = None         # expression ('assign'), range (start, step, stop) for 'for', cond for 'while'
+    body: list = field(default_factory=list)
+    branches: list = field(default_factory=list)   # 'if': [(cond, [stmts]), ...]
+    otherwise: list = field(default_factory=list)
+
+
+@dataclass
+class FunctionArg:
+    name: str
+    type: str
+    ndims: int                   # 0 scalar, 1 or 2 array
+    shape: tuple = ()            # local arrays: size expressions
+
+
+@dataclass
+class Function:
+    name: str
+    inputs: list
+    outputs: list
+    locals: list
+    body: list
+    location: Optional[Location] = None
+
+
+@dataclass
+class FlatModel:
+    name: str
+    description: str
+    variables: dict              # name -> Variable (insertion order = declaration order)
+    arrays: dict                 # array name -> (shape, [element names in row-major order])
+    equations: list
+    initial_equations: list
+    when_clauses: list
+    when_conditions: list        # expressions (Boolean)
+    functions: dict              # name -> Function
+    n_relations: int
+    source_files: list
+
+
+# ---- reading expressions -------------------------------------------------------------------
+
+_PRECEDENCE = {"or": 1, "and": 2, "not": 3, "rel": 4, "+": 5, "-": 5, "*": 6, "/": 6,
+               "neg": 7, "^": 8}
+
+
+def format_expr(e, parent: int = 0) -> str:
+    """Modelica-like text of an expression, for messages and comments in generated code."""
+    def wrap(text, prec):
+        return f"({text})" if prec < parent else text
+    if isinstance(e, Const):
+        if e.type == BOOLEAN:
+            return "true" if e.value else "false"
+        return repr(e.value) if e.type == REAL else str(e.value)
+    if isinstance(e, (Ref, Local)):
+        return e.name
+    if isinstance(e, Der):
+        return f"der({e.name})"
+    if isinstance(e, Pre):
+        return f"pre({e.name})"
+    if isinstance(e, Op):
+        if e.op == "neg":
+            return wrap("-" + format_expr(e.args[0], 7), 7)
+        if e.op == "not":
+            return wrap("not " + format_expr(e.args[0], 3), 3)
+        p = _PRECEDENCE[e.op]
+        right = p + 1 if e.op in ("-", "/", "^") else p
+        return wrap(f"{format_expr(e.args[0], p)} {e.op} {format_expr(e.args[1], right)}", p)
+    if isinstance(e, Relation):
+        return wrap(f"{format_expr(e.lhs, 5)} {e.op} {format_expr(e.rhs, 5)}", 4)
+    if isinstance(e, (Call, FunctionCall)):
+        return f"{e.name}({', '.join(format_expr(a) for a in e.args)})"
+    if isinstance(e, ArrayArg):
+        if e.base is None:
+            return "{" + ", ".join(format_expr(x) for x in e.elements) + "}"
+        return f"{e.base}[{format_expr(e.row)}, :]" if e.row is not None else e.base
+    if isinstance(e, (Element, LocalElement)):
+        return f"{e.base if isinstance(e, Element) else e.name}[{', '.join(format_expr(s) for s in e.subscripts)}]"
+    if isinstance(e, Size):
+        return f"size({e.name}, {e.dim})"
+    if isinstance(e, If):
+        text = " else".join(f"if {format_expr(c)} then {format_expr(v)}" for c, v in e.branches)
+        return wrap(f"{text} else {format_expr(e.otherwise)}", 0)
+    raise TypeError(f"cannot format {e!r}")
+
+
+_PY_MATH = {
+    "abs": abs, "sqrt": math.sqrt, "sin": math.sin, "cos": math.cos, "tan": math.tan,
+    "asin": math.asin, "acos": math.acos, "atan": math.atan, "atan2": math.atan2,
+    "sinh": math.sinh, "cosh": math.cosh, "tanh": math.tanh, "exp": math.exp, "log": math.log,
+    "log10": math.log10, "min": min, "max": max, "floor": math.floor, "ceil": math.ceil,
+    "integer": math.floor, "sign": lambda x: (x > 0) - (x < 0),
+    "div": lambda a, b: int(a / b), "mod": lambda a, b: a - math.floor(a / b) * b,
+    "rem": lambda a, b: a - int(a / b) * b,
+}
+
+
+def evaluate(e, values: dict):
+    """Value of an expression given the values of the variables it references (by name).
+    Raises KeyError for a variable missing from `values`, TypeError for nodes it cannot
+    evaluate (function calls, arrays)."""
+    if isinstance(e, Const):
+        return e.value
+    if isinstance(e, Ref):
+        return values[e.name]
+    if isinstance(e, Op):
+        a = [evaluate(x, values) for x in e.args]
+        if e.op == "neg":
+            return -a[0]
+        if e.op == "not":
+            return not a[0]
+        if e.op == "and":
+            return a[0] and a[1]
+        if e.op == "or":
+            return a[0] or a[1]
+        if e.op == "/":
+            return a[0] / a[1]
+        if e.op == "^":
+            return float(a[0]) ** a[1]
+        return {"+": a[0] + a[1], "-": a[0] - a[1], "*": a[0] * a[1]}[e.op]
+    if isinstance(e, Relation):
+        x, y = evaluate(e.lhs, values), evaluate(e.rhs, values)
+        return {"<": x < y, "<=": x <= y, ">": x > y, ">=": x >= y, "==": x == y,
+                "<>": x != y}[e.op]
+    if isinstance(e, Call):
+        return _PY_MATH[e.name](*[evaluate(x, values) for x in e.args])
+    if isinstance(e, If):
+        for c, v in e.branches:
+            if evaluate(c, values):
+                return evaluate(v, values)
+        return evaluate(e.otherwise, values)
+    raise TypeError(f"cannot evaluate {type(e).__name__}")

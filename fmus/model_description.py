@@ -1,0 +1,194 @@
+"""modelDescription.xml: variables with causality, variability and initial, units, and the
+ModelStructure (outputs, derivatives, initial unknowns and their dependencies)."""
+from __future__ import annotations
+
+import re
+from xml.sax.saxutils import escape, quoteattr
+
+from . import ir, structure
+from .units import base_unit
+
+GENERATOR = "fmus (Modelica -> FMI 2.0 via rumoca)"
+
+
+def _number(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    return repr(float(value))
+
+
+def _attributes(**attrs) -> str:
+    return "".join(f" {k}={quoteattr(str(v))}" for k, v in attrs.items() if v is not None)
+
+
+def render(model: ir.FlatModel, roles: structure.Roles, slots: dict, identifier: str,
+           guid: str, dependencies: dict) -> str:
+    """The XML text.  slots: name -> codegen.VariableSlot (value references)."""
+    from .build import SOLVER_METHOD, SOLVER_STEP
+
+    entries = []   # (name, slot, attributes, type element text), in the order of the list
+    index_of = {}
+    ordered = sorted(slots.values(), key=lambda s: ({ir.REAL: 0, ir.INTEGER: 1, ir.BOOLEAN: 2}[s.type], s.vr))
+    units = set()
+    for slot in ordered:
+        name = slot.name
+        var = model.variables.get(name)
+        kind = roles.kind.get(name)
+        start = None
+        type_attrs = {}
+        description = var.description if var is not None else None
+        if name == SOLVER_METHOD:
+            causality, variability, initial, start = "parameter", "tunable", "exact", 1
+            description = ("Co-Simulation integrator: 1 adaptive Rosenbrock 2(3) (stiff), "
+                           "2 adaptive Bogacki-Shampine 3(2), 3 fixed-step Bogacki-Shampine, "
+                           "4 fixed-step RK4")
+        elif name == SOLVER_STEP:
+            causality, variability, initial, start = "parameter", "tunable", "exact", 0.0
+            type_attrs["unit"] = "s"
+            description = ("Co-Simulation step of the fixed-step integrators and largest step of "
+                           "the adaptive ones; 0 = the communication step")
+        elif kind == "d":
+            state = roles.derivative_of[name]
+            causality, variability, initial = "local", "continuous", "calculated"
+            svar = model.variables[state]
+            if svar.unit:
+                type_attrs["unit"] = _derivative_unit(svar.unit)
+            description = f"der({state})"
+        else:
+            causality, variability, initial, start = _classify(var, kind)
+        if var is not None:
+            if var.type == ir.REAL:
+                if var.unit:
+                    type_attrs["unit"] = var.unit
+                if var.display_unit and var.display_unit != var.unit:
+                    type_attrs["displayUnit"] = var.display_unit
+                if var.nominal is not None:
+                    type_attrs["nominal"] = _number(var.nominal)
+            if var.type != ir.BOOLEAN:
+                if var.min is not None:
+                    type_attrs["min"] = _number(var.min if var.type == ir.REAL else int(var.min))
+                if var.max is not None:
+                    type_attrs["max"] = _number(var.max if var.type == ir.REAL else int(var.max))
+        if "unit" in type_attrs:
+            units.add(type_attrs["unit"])
+        if "displayUnit" in type_attrs:
+            units.add(type_attrs["displayUnit"])
+        if start is not None:
+            type_attrs["start"] = _number(bool(start) if slot.type == ir.BOOLEAN else
+                                          int(start) if slot.type == ir.INTEGER else float(start))
+        if kind == "d":
+            type_attrs["derivative"] = str(index_of[roles.derivative_of[name]])
+        entries.append((name, slot, dict(causality=causality, variability=variability,
+                                         initial=initial, description=description), type_attrs))
+        index_of[name] = len(entries)
+
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>',
+             "<fmiModelDescription" + _attributes(
+                 fmiVersion="2.0", modelName=model.name, guid=guid,
+                 description=model.description or None, generationTool=GENERATOR,
+                 variableNamingConvention="structured",
+                 numberOfEventIndicators=model.n_relations) + ">"]
+    interface = _attributes(modelIdentifier=identifier, canGetAndSetFMUstate="true",
+                            canSerializeFMUstate="true",
+                            providesDirectionalDerivative="false")
+    sources = "".join(f'\n      <File name="{f}"/>' for f in _source_files())
+    lines.append(f"  <ModelExchange{interface}" + _attributes(
+        completedIntegratorStepNotNeeded="true") + f">\n    <SourceFiles>{sources}\n    </SourceFiles>\n  </ModelExchange>")
+    lines.append(f"  <CoSimulation{interface}" + _attributes(
+        canHandleVariableCommunicationStepSize="true", canInterpolateInputs="false",
+        maxOutputDerivativeOrder="0") + f">\n    <SourceFiles>{sources}\n    </SourceFiles>\n  </CoSimulation>")
+    if units:
+        lines.append("  <UnitDefinitions>")
+        for u in sorted(units):
+            base = base_unit(u)
+            if base is None:
+                lines.append(f"    <Unit{_attributes(name=u)}/>")
+            else:
+                exponents, factor = base
+                attrs = {k: str(v) for k, v in exponents.items() if v}
+                if factor != 1.0:
+                    attrs["factor"] = repr(factor)
+                lines.append(f"    <Unit{_attributes(name=u)}><BaseUnit{_attributes(**attrs)}/></Unit>")
+        lines.append("  </UnitDefinitions>")
+    lines.append("  <DefaultExperiment" + _attributes(startTime="0.0", stopTime="1.0",
+                                                        tolerance="1e-06") + "/>")
+    lines.append("  <ModelVariables>")
+    for k, (name, slot, attrs, type_attrs) in enumerate(entries, start=1):
+        lines.append(f"    <!-- {k} -->")
+        lines.append(f"    <ScalarVariable{_attributes(name=name, valueReference=slot.vr, **attrs)}>")
+        lines.append(f"      <{slot.type}{_attributes(**type_attrs)}/>")
+        lines.append("    </ScalarVariable>")
+    lines.append("  </ModelVariables>")
+    lines.append("  <ModelStructure>")
+    outputs = [(k, e) for k, e in enumerate(entries, start=1) if e[2]["causality"] == "output"]
+    derivatives = [(k, e) for k, e in enumerate(entries, start=1) if roles.kind.get(e[0]) == "d"]
+
+    def deps_attr(name, slot):
+        if slot.type != ir.REAL or roles.kind.get(name) == "x":
+            return ""   # discrete: depends on everything (attribute omitted)
+        found = dependencies.get(name, set())
+        return f' dependencies="{" ".join(str(index_of[d]) for d in sorted(found, key=index_of.get))}"'
+
+    if outputs:
+        lines.append("    <Outputs>")
+        lines += [f'      <Unknown index="{k}"{deps_attr(e[0], e[1])}/>' for k, e in outputs]
+        lines.append("    </Outputs>")
+    if derivatives:
+        lines.append("    <Derivatives>")
+        lines += [f'      <Unknown index="{k}"{deps_attr(e[0], e[1])}/>' for k, e in derivatives]
+        lines.append("    </Derivatives>")
+    initial_unknowns = [(k, e) for k, e in enumerate(entries, start=1)
+                        if (e[2]["causality"] == "output" and e[2]["initial"] in ("approx", "calculated"))
+                        or e[2]["causality"] == "calculatedParameter"
+                        or (roles.kind.get(e[0]) in ("s", "d") and e[2]["initial"] in ("approx", "calculated"))]
+    if initial_unknowns:
+        lines.append("    <InitialUnknowns>")
+        lines += [f'      <Unknown index="{k}"/>' for k, _ in initial_unknowns]
+        lines.append("    </InitialUnknowns>")
+    lines.append("  </ModelStructure>")
+    lines.append("</fmiModelDescription>")
+    return "\n".join(lines) + "\n"
+
+
+def _classify(var: ir.Variable, kind: str):
+    """(causality, variability, initial, start) for a model variable."""
+    const_start = var.start.value if isinstance(var.start, ir.Const) else None
+    continuous = "continuous" if var.type == ir.REAL else "discrete"
+    if kind == "k":
+        return "local", "constant", "exact", const_start
+    if kind == "p":
+        return "parameter", "tunable", "exact", const_start
+    if kind == "c":
+        return "calculatedParameter", "tunable", "calculated", None
+    if kind == "i":
+        return "input", continuous, None, const_start if const_start is not None else 0
+    causality = "output" if var.causality == "output" else "local"
+    if kind == "s":
+        if const_start is not None:
+            return causality, "continuous", "exact", const_start
+        return causality, "continuous", "calculated", None
+    if kind == "x":
+        return causality, "discrete", "exact", const_start if const_start is not None else 0
+    return causality, continuous, "calculated", None
+
+
+def _derivative_unit(unit: str) -> str:
+    """Unit of der(x) for x in `unit`: 'm' -> 'm/s', 'm/s' -> 'm/s2', 'N.m' -> 'N.m/s'."""
+    if unit == "1":
+        return "1/s"
+    if "/" not in unit:
+        return f"{unit}/s"
+    numerator, denominator = unit.split("/", 1)
+    if denominator == "s":
+        return f"{numerator}/s2"
+    match = re.fullmatch(r"s(\d+)", denominator)
+    if match:
+        return f"{numerator}/s{int(match.group(1)) + 1}"
+    return f"{numerator}/({denominator.strip('()')}.s)"
+
+
+def _source_files():
+    from .package import source_files
+    return source_files()

@@ -1,0 +1,131 @@
+/* model.h - the contract between a generated model (model.c) and the shared FMI 2.0 runtime.
+ *
+ * The exporter prints one small model.c per FMU: the model's variables, its sorted equations
+ * and its functions.  Everything else - the FMI 2.0 API and its state machine, the
+ * Co-Simulation integrators, event location, the nonlinear solver, logging - is written once in
+ * this directory and compiled together with model.c (the layout of the Modelica Association's
+ * Reference FMUs).
+ *
+ * Storage: every Real, Integer and Boolean variable of the model lives in one array per base
+ * type (r, i, b) indexed by its FMI value reference.  The generated code reads and writes them
+ * through these arrays only; it keeps no static or global state, so instances are independent.
+ */
+#ifndef FMU_MODEL_H
+#define FMU_MODEL_H
+
+#include <stddef.h>
+#include "fmi2Functions.h"
+
+typedef struct ModelInstance ModelInstance;
+
+/* How relations outside noEvent() behave while the generated code evaluates.
+ * MODE_CONTINUOUS: a relation returns its value frozen at the last event (rel[k]) and only
+ *   updates its event indicator z[k]; the integrator locates sign changes of z.
+ * MODE_EVENT: a relation is computed from its operands, stored in rel[k], and its indicator
+ *   updated (initialisation and event iteration). */
+typedef enum { MODE_CONTINUOUS = 0, MODE_EVENT = 1 } EvaluationMode;
+
+/* Status codes returned by the generated functions and the solver helpers. */
+enum { MODEL_OK = 0, MODEL_ERROR = 1 };
+
+/* Co-Simulation integration methods, selected by the Integer parameter solver.method. */
+typedef enum {
+    SOLVER_ROSENBROCK23 = 1,  /* adaptive, error-controlled, L-stable (stiff-capable) - default */
+    SOLVER_BS32_ADAPTIVE = 2, /* adaptive, error-controlled explicit Bogacki-Shampine 3(2) */
+    SOLVER_BS3_FIXED = 3,     /* fixed-step Bogacki-Shampine (the paper's ode3) */
+    SOLVER_RK4_FIXED = 4      /* fixed-step classical Runge-Kutta */
+} SolverMethod;
+
+/* The generated side: one constant ModelDefinition named MODEL, defined in model.c. */
+typedef struct {
+    const char *guid;                 /* must equal the guid in modelDescription.xml */
+    size_t n_reals, n_integers, n_booleans; /* sizes of r, i, b (value references 0..n-1) */
+    size_t n_states;                  /* continuous states */
+    const fmi2ValueReference *state_vrs;      /* Real value reference of each state */
+    const fmi2ValueReference *derivative_vrs; /* Real value reference of each derivative */
+    size_t n_event_indicators;        /* one per relation outside noEvent (size of z and rel) */
+    size_t n_when_conditions;         /* size of cond and pre_cond */
+    size_t max_block_size;            /* largest nonlinear block: size of the Newton workspace */
+
+    /* Causality of every variable, so the runtime can check fmi2Set* calls and know when the
+     * model must be re-evaluated.  One char per value reference:
+     * 'p' parameter (tunable), 'c' calculated parameter, 'i' input, 'o' output,
+     * 's' state, 'd' derivative, 'l' local continuous, 'x' discrete local (pre() kept),
+     * 'k' constant. */
+    const char *real_kinds, *integer_kinds, *boolean_kinds;
+    const char *const *real_names, *const *integer_names, *const *boolean_names;
+
+    /* Value references of the solver parameters appended by the exporter. */
+    fmi2ValueReference solver_method_vr; /* Integer: SolverMethod */
+    fmi2ValueReference solver_step_vr;   /* Real [s]: step of the fixed-step methods, and the
+                                          * largest step of the adaptive ones */
+
+    /* All start values and parameter defaults (no dependent parameters yet). */
+    void (*set_start_values)(ModelInstance *m);
+    /* Dependent (calculated) parameters from the independent ones, in dependency order. */
+    int (*calculate_parameters)(ModelInstance *m);
+    /* Solves the initialisation problem at m->time: states with fixed=true keep their start
+     * values, the initial equations determine the others; all continuous variables, z, rel and
+     * cond are consistent on return.  Called with m->mode == MODE_EVENT. */
+    int (*initialize)(ModelInstance *m);
+    /* From time, states, inputs, parameters and discrete variables: derivatives, algebraic
+     * variables, outputs, event indicators z and when-conditions cond. */
+    int (*evaluate)(ModelInstance *m);
+    /* Executes the when-clauses whose condition became true (cond && !pre_cond).  The runtime
+     * calls it after evaluate() in MODE_EVENT and iterates until no discrete variable changes. */
+    int (*fire_when_clauses)(ModelInstance *m);
+} ModelDefinition;
+
+extern const ModelDefinition MODEL;
+
+/* The runtime side: the instance.  The generated code uses only the fields below the line. */
+struct ModelInstance {
+    /* --- owned by the runtime (fmi2Functions.c, cosimulation.c) --- */
+    fmi2String instance_name;
+    fmi2Type type;
+    const fmi2CallbackFunctions *callbacks;
+    fmi2Boolean logging_on;
+    int fmi_state;          /* FMI 2.0 state machine (runtime.h) */
+    int needs_evaluation;   /* set by fmi2Set*, cleared by a successful evaluate */
+    void *solver;           /* integrator workspace (Co-Simulation) */
+    double *newton_work;    /* max_block_size * (max_block_size + 6) doubles */
+    double tolerance;       /* relative tolerance from fmi2SetupExperiment (default 1e-6) */
+    double stop_time;
+    int stop_time_defined;
+
+    /* --- read and written by the generated code --- */
+    double time;
+    EvaluationMode mode;
+    double *r, *pre_r;      /* Real variables and their values before the current event */
+    int *i, *pre_i;         /* Integer variables */
+    int *b, *pre_b;         /* Boolean variables (fmi2Boolean) */
+    double *z;              /* event indicators, one per relation */
+    int *rel;               /* frozen relation values, one per relation */
+    int *cond, *pre_cond;   /* when-conditions now and at the previous event iteration */
+};
+
+/* ---- services of the runtime that the generated code calls ---- */
+
+/* Relations that generate events: k is the relation's index in z and rel. */
+int rel_gt(ModelInstance *m, size_t k, double lhs, double rhs);
+int rel_ge(ModelInstance *m, size_t k, double lhs, double rhs);
+int rel_lt(ModelInstance *m, size_t k, double lhs, double rhs);
+int rel_le(ModelInstance *m, size_t k, double lhs, double rhs);
+
+/* Residual of a nonlinear block: writes the n unknowns x into the model's variables, evaluates
+ * whatever the block computes explicitly from them, and writes n residuals. */
+typedef int (*ResidualFunction)(ModelInstance *m, const double *x, double *residual);
+
+/* Newton's method with a finite-difference Jacobian, LU with partial pivoting and a damped step.
+ * x holds the initial guess on entry and the solution on return; on success the residual
+ * function has last been called at the solution, so the model's variables are consistent.
+ * nominal: n scaling magnitudes (|x| is compared against them).  On failure it logs which
+ * block (description) and which unknowns (names) did not converge, at which time, and returns
+ * MODEL_ERROR. */
+int solve_nonlinear(ModelInstance *m, const char *description, size_t n, double *x,
+                    const double *nominal, const char *const *names, ResidualFunction residual);
+
+/* Logs through the importer's logger callback (category "logError" for MODEL_ERROR paths). */
+void model_log_error(ModelInstance *m, const char *format, ...);
+
+#endif /* FMU_MODEL_H */

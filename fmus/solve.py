@@ -1,0 +1,220 @@
+"""How each sorted block is solved.
+
+A one-equation block whose unknown enters linearly becomes an explicit assignment
+(`v = -b/a` from `a*v + b = 0`, with a and b free of v).  Every other block is solved by
+Newton's method in the runtime; before that it is torn: the equations that can be solved
+explicitly for one of the block's unknowns, given the others, become assignments inside the
+residual function, so Newton iterates only on the few tearing variables.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from . import ir
+from .errors import ModelError
+from .structure import Block, derivative_name, incidence
+
+ZERO, ONE = ir.Const(0.0), ir.Const(1.0)
+
+
+@dataclass
+class Assignment:
+    target: str          # variable name ('der(x)' for a derivative)
+    value: object        # expression
+    equation: ir.Equation
+
+
+@dataclass
+class NonlinearBlock:
+    """Newton on `tearing` (variable names); `inner` assignments are computed from them in
+    order, then `residuals` (equations) must vanish."""
+    tearing: list
+    inner: list          # Assignment
+    residuals: list      # ir.Equation
+    index: int = 0       # numbered by codegen
+
+
+def _is_zero(e):
+    return isinstance(e, ir.Const) and e.type != ir.BOOLEAN and e.value == 0
+
+
+def _is_one(e):
+    return isinstance(e, ir.Const) and e.type != ir.BOOLEAN and e.value == 1
+
+
+def add(a, b):
+    if _is_zero(a):
+        return b
+    if _is_zero(b):
+        return a
+    return ir.Op("+", (a, b))
+
+
+def neg(a):
+    if isinstance(a, ir.Op) and a.op == "neg":
+        return a.args[0]
+    if isinstance(a, ir.Const) and a.type != ir.BOOLEAN:
+        return ir.Const(-a.value if a.value else a.value, a.type)
+    return ir.Op("neg", (a,))
+
+
+def sub(a, b):
+    if _is_zero(b):
+        return a
+    if _is_zero(a):
+        return neg(b)
+    return ir.Op("-", (a, b))
+
+
+def mul(a, b):
+    if _is_zero(a) or _is_zero(b):
+        return ZERO
+    if _is_one(a):
+        return b
+    if _is_one(b):
+        return a
+    return ir.Op("*", (a, b))
+
+
+def div(a, b):
+    if _is_zero(a):
+        return ZERO
+    if _is_one(b):
+        return a
+    return ir.Op("/", (a, b))
+
+
+def _is_target(node, name):
+    if isinstance(node, ir.Ref):
+        return node.name == name
+    if isinstance(node, ir.Der):
+        return derivative_name(node.name) == name
+    return False
+
+
+def contains(e, name: str, arrays: dict) -> bool:
+    return bool(incidence(e, {name}, arrays))
+
+
+def linear_form(e, name: str, arrays: dict):
+    """(a, b) with e == a*name + b and a, b free of name; None if e is not linear in name."""
+    if _is_target(e, name):
+        return ONE, ZERO
+    if not contains(e, name, arrays):
+        return ZERO, e
+    if isinstance(e, ir.Op):
+        if e.op == "neg":
+            inner = linear_form(e.args[0], name, arrays)
+            return None if inner is None else (neg(inner[0]), neg(inner[1]))
+        if e.op in ("+", "-"):
+            left = linear_form(e.args[0], name, arrays)
+            right = linear_form(e.args[1], name, arrays)
+            if left is None or right is None:
+                return None
+            combine = add if e.op == "+" else sub
+            return combine(left[0], right[0]), combine(left[1], right[1])
+        if e.op == "*":
+            lhs, rhs = e.args
+            if not contains(lhs, name, arrays):
+                inner = linear_form(rhs, name, arrays)
+                return None if inner is None else (mul(lhs, inner[0]), mul(lhs, inner[1]))
+            if not contains(rhs, name, arrays):
+                inner = linear_form(lhs, name, arrays)
+                return None if inner is None else (mul(inner[0], rhs), mul(inner[1], rhs))
+            return None
+        if e.op == "/" and not contains(e.args[1], name, arrays):
+            inner = linear_form(e.args[0], name, arrays)
+            return None if inner is None else (div(inner[0], e.args[1]), div(inner[1], e.args[1]))
+    if isinstance(e, ir.If) and not any(contains(c, name, arrays) for c, _ in e.branches):
+        forms = [linear_form(v, name, arrays) for _, v in e.branches]
+        other = linear_form(e.otherwise, name, arrays)
+        if other is None or any(f is None for f in forms):
+            return None
+        conds = [c for c, _ in e.branches]
+        return (ir.If(tuple(zip(conds, (f[0] for f in forms))), other[0]),
+                ir.If(tuple(zip(conds, (f[1] for f in forms))), other[1]))
+    return None
+
+
+def explicit_solution(eq: ir.Equation, name: str, arrays: dict, what: str = "Real"):
+    """The expression for `name` from `eq` if it can be solved explicitly, else None."""
+    r = eq.residual
+    if what != ir.REAL:
+        # Integer/Boolean: only the form v = expr (or expr = v).
+        if isinstance(r, ir.Op) and r.op == "-":
+            lhs, rhs = r.args
+            if _is_target(lhs, name) and not contains(rhs, name, arrays):
+                return rhs
+            if _is_target(rhs, name) and not contains(lhs, name, arrays):
+                return lhs
+        return None
+    form = linear_form(r, name, arrays)
+    if form is None:
+        return None
+    a, b = form
+    if isinstance(a, ir.Const) and a.value == 0:
+        return None
+    return neg(b) if _is_one(a) else (b if isinstance(a, ir.Const) and a.value == -1
+                                      else div(neg(b), a))
+
+
+def solve_blocks(blocks: list, types: dict, arrays: dict) -> list:
+    """Assignment or NonlinearBlock for every block, in order.
+    types: variable name -> ir type ('der(x)' is Real).
+    Raises ModelError for a block it cannot solve (a discrete unknown inside a loop or not
+    given explicitly)."""
+    result = []
+    for block in blocks:
+        if len(block.equations) == 1:
+            eq, name = block.equations[0], block.unknowns[0]
+            vtype = types.get(name, ir.REAL)
+            value = explicit_solution(eq, name, arrays, vtype)
+            if value is not None:
+                result.append(Assignment(name, value, eq))
+                continue
+            if vtype != ir.REAL:
+                raise ModelError(f"{eq.location}: the {vtype} variable {name} must be given "
+                                 f"explicitly ({name} = ...), not implicitly by: {eq.text}")
+        result.append(_tear(block, types, arrays))
+    return result
+
+
+def _tear(block: Block, types: dict, arrays: dict) -> NonlinearBlock:
+    discrete = [v for v in block.unknowns if types.get(v, ir.REAL) != ir.REAL]
+    if discrete:
+        places = ", ".join(sorted({str(e.location) for e in block.equations}))
+        raise ModelError(f"{places}: the {types[discrete[0]]} variable {discrete[0]} is part of "
+                         f"an algebraic loop with {_names(block.unknowns)}; discrete variables "
+                         "cannot be solved for by iteration (break the loop with pre())")
+    unknown = set(block.unknowns)
+    open_eqs = list(block.equations)
+    inner, tearing = [], []
+    mentions = {id(eq): incidence(eq.residual, unknown, arrays) for eq in open_eqs}
+    while True:
+        progress = True
+        while progress:
+            progress = False
+            for eq in list(open_eqs):
+                left = mentions[id(eq)] & unknown
+                if len(left) != 1:
+                    continue
+                (name,) = left
+                value = explicit_solution(eq, name, arrays)
+                if value is None:
+                    continue
+                inner.append(Assignment(name, value, eq))
+                unknown.discard(name)
+                open_eqs.remove(eq)
+                progress = True
+        if not unknown:
+            break
+        # Tear the unknown that the most open equations mention.
+        counts = {v: sum(v in mentions[id(eq)] for eq in open_eqs) for v in unknown}
+        chosen = max(block.unknowns, key=lambda v: (counts.get(v, -1), -block.unknowns.index(v)))
+        tearing.append(chosen)
+        unknown.discard(chosen)
+    return NonlinearBlock(tearing=tearing, inner=inner, residuals=open_eqs)
+
+
+def _names(names) -> str:
+    return ", ".join(names[:8]) + (", ..." if len(names) > 8 else "")

@@ -1,0 +1,266 @@
+"""Structural analysis: which variable each equation determines, and in which order.
+
+`classify(model)` sorts the variables of a flat model into knowns and unknowns;
+`sort_equations(...)` matches equations to unknowns (augmenting paths) and orders them into
+blocks (Tarjan's strongly connected components = block-lower-triangular form).
+Raises ModelError for an unbalanced or structurally singular system, naming the variables
+and equations involved, and says so when the cause is a constraint between states (index > 1).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from . import ir
+from .errors import ModelError
+
+_MAX_LISTED = 12
+
+
+@dataclass
+class Roles:
+    """What each variable is.  kind per flat name:
+    'k' constant, 'p' parameter, 'c' calculated parameter, 'i' input, 's' state,
+    'd' derivative (named 'der(x)'), 'x' discrete (assigned in when-clauses), 'u' unknown."""
+    kind: dict
+    states: list
+    derivative_of: dict = field(default_factory=dict)   # 'der(x)' -> 'x'
+
+
+@dataclass
+class Block:
+    """Equations solved together for the same number of unknowns, in evaluation order."""
+    equations: list   # ir.Equation
+    unknowns: list    # variable names (unknowns matched to the equations, in the same order)
+
+
+def derivative_name(state: str) -> str:
+    return f"der({state})"
+
+
+def classify(model: ir.FlatModel) -> Roles:
+    """Roles of the variables: states are those under der(), discrete ones are those
+    assigned in when-clauses, and every other non-parameter, non-input is an unknown."""
+    states = []
+    for eq in model.equations + model.initial_equations:
+        for node in ir.walk(eq.residual):
+            if isinstance(node, ir.Der) and node.name not in states:
+                states.append(node.name)
+    for cond in model.when_conditions:
+        for node in ir.walk(cond):
+            if isinstance(node, ir.Der):
+                raise ModelError(f"der({node.name}) in a when-condition is not supported")
+    assigned = {}
+    for clause in model.when_clauses:
+        for _, assignments in clause.branches:
+            for target, _ in assignments:
+                assigned.setdefault(target, clause.location)
+    kind = {}
+    for name, var in model.variables.items():
+        if var.variability == "constant":
+            kind[name] = "k"
+        elif var.variability == "parameter":
+            kind[name] = "c" if var.binding is not None else "p"
+        elif var.causality == "input":
+            kind[name] = "i"
+        elif name in states:
+            kind[name] = "s"
+        elif name in assigned:
+            kind[name] = "x"
+        else:
+            kind[name] = "u"
+    for name in states:
+        var = model.variables.get(name)
+        if var is None or var.type != ir.REAL or kind[name] != "s":
+            where = var.location if var else ""
+            raise ModelError(f"{where}: der({name}): only a continuous Real variable can be "
+                             f"differentiated ({name} is {var.variability if var else 'unknown'})")
+    for name, where in assigned.items():
+        if kind.get(name) not in ("x",):
+            raise ModelError(f"{where}: when-equation assigns {name}, which is a "
+                             f"{'state' if kind.get(name) == 's' else model.variables[name].variability} variable")
+    roles = Roles(kind=kind, states=states)
+    for s in states:
+        roles.kind[derivative_name(s)] = "d"
+        roles.derivative_of[derivative_name(s)] = s
+    return roles
+
+
+def incidence(e, unknowns: set, arrays: dict) -> set:
+    """The unknowns an expression references (der(x) as 'der(x)'; whole arrays as all
+    their elements)."""
+    found = set()
+    for node in ir.walk(e):
+        if isinstance(node, ir.Ref):
+            if node.name in unknowns:
+                found.add(node.name)
+        elif isinstance(node, ir.Der):
+            found.add(derivative_name(node.name))
+        elif isinstance(node, (ir.ArrayArg, ir.Element)) and node.base in arrays:
+            found.update(n for n in arrays[node.base][1] if n in unknowns)
+    return found & unknowns
+
+
+def sort_equations(equations: list, unknowns: list, arrays: dict, states: list,
+                   what: str = "the model") -> list:
+    """Matches each equation to one unknown and returns the blocks in evaluation order.
+    Raises ModelError if the system is unbalanced or structurally singular."""
+    unknown_set = set(unknowns)
+    if len(equations) != len(unknowns):
+        _unbalanced(equations, unknowns, arrays, what)
+    incidences = [incidence(eq.residual, unknown_set, arrays) for eq in equations]
+    match_of_var = _maximum_matching(incidences, unknowns)
+    if len(match_of_var) < len(unknowns):
+        _singular(equations, unknowns, incidences, match_of_var, arrays, states, what)
+    var_of_eq = {e: v for v, e in match_of_var.items()}
+    # Equation e depends on equation e' when it uses the unknown e' determines.
+    successors = [[match_of_var[v] for v in sorted(incidences[e]) if v != var_of_eq[e]]
+                  for e in range(len(equations))]
+    return [Block([equations[e] for e in component], [var_of_eq[e] for e in component])
+            for component in _strongly_connected(successors)]
+
+
+def _maximum_matching(incidences: list, unknowns: list) -> dict:
+    """Maximum bipartite matching (augmenting paths, iterative DFS): {unknown: equation}."""
+    match_of_var: dict = {}
+    order = {v: k for k, v in enumerate(unknowns)}
+    for start in range(len(incidences)):
+        # Cheap pass first: an unmatched unknown of this equation.
+        free = [v for v in incidences[start] if v not in match_of_var]
+        if free:
+            match_of_var[min(free, key=order.get)] = start
+            continue
+        parent = {}           # unknown -> equation that reached it
+        stack = [start]
+        seen_eq = {start}
+        found = None
+        while stack and found is None:
+            e = stack.pop()
+            for v in sorted(incidences[e], key=order.get):
+                if v in parent:
+                    continue
+                parent[v] = e
+                if v not in match_of_var:
+                    found = v
+                    break
+                nxt = match_of_var[v]
+                if nxt not in seen_eq:
+                    seen_eq.add(nxt)
+                    stack.append(nxt)
+        if found is None:
+            continue
+        v = found
+        var_of_eq = {eq: var for var, eq in match_of_var.items()}
+        while True:                          # flip the augmenting path
+            e = parent[v]
+            previous = var_of_eq.get(e)
+            match_of_var[v] = e
+            if e == start:
+                break
+            v = previous
+    return match_of_var
+
+
+def _strongly_connected(successors: list) -> list:
+    """Tarjan's algorithm, iterative.  Returns components in dependency order (a component
+    comes after every component it depends on)."""
+    index_of, low, on_stack = {}, {}, set()
+    stack, components, counter = [], [], 0
+    for root in range(len(successors)):
+        if root in index_of:
+            continue
+        work = [(root, 0)]
+        while work:
+            node, child = work.pop()
+            if child == 0:
+                index_of[node] = low[node] = counter
+                counter += 1
+                stack.append(node)
+                on_stack.add(node)
+            recurse = False
+            for k in range(child, len(successors[node])):
+                nxt = successors[node][k]
+                if nxt not in index_of:
+                    work.append((node, k + 1))
+                    work.append((nxt, 0))
+                    recurse = True
+                    break
+                if nxt in on_stack:
+                    low[node] = min(low[node], index_of[nxt])
+            if recurse:
+                continue
+            if work:
+                parent = work[-1][0]
+                low[parent] = min(low[parent], low[node])
+            if low[node] == index_of[node]:
+                component = []
+                while True:
+                    w = stack.pop()
+                    on_stack.discard(w)
+                    component.append(w)
+                    if w == node:
+                        break
+                components.append(sorted(component))
+    return components
+
+
+# ---- diagnostics -----------------------------------------------------------------------------
+
+def _listing(items) -> str:
+    items = list(items)
+    shown = ", ".join(items[:_MAX_LISTED])
+    return shown + (f", ... ({len(items)} in all)" if len(items) > _MAX_LISTED else "")
+
+
+def _equation_listing(equations) -> str:
+    lines = [f"    {eq.location}: {eq.text}" for eq in equations[:_MAX_LISTED]]
+    if len(equations) > _MAX_LISTED:
+        lines.append(f"    ... ({len(equations)} in all)")
+    return "\n".join(lines)
+
+
+def _unbalanced(equations, unknowns, arrays, what):
+    unknown_set = set(unknowns)
+    incidences = [incidence(eq.residual, unknown_set, arrays) for eq in equations]
+    match_of_var = _maximum_matching(incidences, unknowns)
+    matched_eqs = set(match_of_var.values())
+    message = (f"{what} is not balanced: {len(equations)} equations for {len(unknowns)} "
+               "unknowns.")
+    left = [v for v in unknowns if v not in match_of_var]
+    if left:
+        message += f"\n  Unknowns that no equation is left to determine: {_listing(left)}"
+    extra = [eq for e, eq in enumerate(equations) if e not in matched_eqs]
+    if extra:
+        message += ("\n  Equations with no unknown left to determine (one too many, or a "
+                    f"variable determined twice):\n{_equation_listing(extra)}")
+    raise ModelError(message)
+
+
+def _singular(equations, unknowns, incidences, match_of_var, arrays, states, what):
+    var_of_eq = {e: v for v, e in match_of_var.items()}
+    unmatched_eqs = [e for e in range(len(equations)) if e not in var_of_eq]
+    unmatched_vars = [v for v in unknowns if v not in match_of_var]
+    # Equations reachable from an unmatched equation along alternating paths over-determine
+    # the unknowns they contain.
+    over, frontier = set(unmatched_eqs), list(unmatched_eqs)
+    while frontier:
+        e = frontier.pop()
+        for v in incidences[e]:
+            nxt = match_of_var.get(v)
+            if nxt is not None and nxt not in over:
+                over.add(nxt)
+                frontier.append(nxt)
+    over_eqs = [equations[e] for e in sorted(over)]
+    over_vars = sorted({v for e in over for v in incidences[e]})
+    touched_states = sorted({n.name for e in over for n in ir.walk(equations[e].residual)
+                             if isinstance(n, ir.Ref) and n.name in states})
+    message = f"{what} is structurally singular."
+    message += (f"\n  These {len(over_eqs)} equations determine only {len(over_vars)} unknowns "
+                f"({_listing(over_vars) or 'none'}):\n{_equation_listing(over_eqs)}")
+    if unmatched_vars:
+        message += f"\n  Unknowns no equation is left to determine: {_listing(unmatched_vars)}"
+    if touched_states:
+        message += (f"\n  The over-determined equations relate the states {_listing(touched_states)}: "
+                    "a constraint between states makes the model index > 1 (e.g. two inertias "
+                    "rigidly connected).  The exporter handles index-1 models only: lump the "
+                    "constrained bodies into one, or put a compliance between them.")
+    raise ModelError(message)

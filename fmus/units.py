@@ -1,0 +1,73 @@
+"""Modelica unit strings ("N.m", "rad/s", "kg.m2", "1/s") as SI base-unit exponents, for the
+BaseUnit elements of modelDescription.xml."""
+from __future__ import annotations
+
+import re
+
+BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+# symbol -> (exponents, factor to SI)
+_UNITS = {
+    "1": ({}, 1.0), "kg": ({"kg": 1}, 1.0), "g": ({"kg": 1}, 1e-3), "m": ({"m": 1}, 1.0),
+    "s": ({"s": 1}, 1.0), "min": ({"s": 1}, 60.0), "h": ({"s": 1}, 3600.0),
+    "A": ({"A": 1}, 1.0), "K": ({"K": 1}, 1.0), "mol": ({"mol": 1}, 1.0),
+    "cd": ({"cd": 1}, 1.0), "rad": ({"rad": 1}, 1.0), "deg": ({"rad": 1}, 3.141592653589793 / 180),
+    "rev": ({"rad": 1}, 2 * 3.141592653589793), "rpm": ({"rad": 1, "s": -1}, 2 * 3.141592653589793 / 60),
+    "N": ({"kg": 1, "m": 1, "s": -2}, 1.0), "J": ({"kg": 1, "m": 2, "s": -2}, 1.0),
+    "W": ({"kg": 1, "m": 2, "s": -3}, 1.0), "Pa": ({"kg": 1, "m": -1, "s": -2}, 1.0),
+    "V": ({"kg": 1, "m": 2, "s": -3, "A": -1}, 1.0), "Ohm": ({"kg": 1, "m": 2, "s": -3, "A": -2}, 1.0),
+    "H": ({"kg": 1, "m": 2, "s": -2, "A": -2}, 1.0), "Wb": ({"kg": 1, "m": 2, "s": -2, "A": -1}, 1.0),
+    "Hz": ({"s": -1}, 1.0), "l": ({"m": 3}, 1e-3), "L": ({"m": 3}, 1e-3),
+}
+_PREFIXES = {"k": 1e3, "M": 1e6, "m": 1e-3, "c": 1e-2, "u": 1e-6, "mu": 1e-6, "G": 1e9, "d": 1e-1}
+_FACTOR = re.compile(r"([A-Za-z]+)(-?\d+)?$")
+
+
+def _factor(text: str):
+    match = _FACTOR.match(text)
+    if not match:
+        if re.fullmatch(r"1", text):
+            return {}, 1.0
+        return None
+    symbol, exponent = match.group(1), int(match.group(2) or 1)
+    if symbol in _UNITS:
+        exps, factor = _UNITS[symbol]
+    else:
+        for prefix, scale in _PREFIXES.items():
+            if symbol.startswith(prefix) and symbol[len(prefix):] in _UNITS:
+                exps, factor = _UNITS[symbol[len(prefix):]]
+                factor *= scale
+                break
+        else:
+            return None
+    return {k: v * exponent for k, v in exps.items()}, factor ** exponent
+
+
+def _product(text: str):
+    exps, factor = {}, 1.0
+    for part in text.split("."):
+        result = _factor(part)
+        if result is None:
+            return None
+        for k, v in result[0].items():
+            exps[k] = exps.get(k, 0) + v
+        factor *= result[1]
+    return exps, factor
+
+
+def base_unit(unit: str):
+    """({base: exponent}, factor) for a Modelica unit string, or None if it is not understood."""
+    text = unit.strip()
+    numerator, _, denominator = text.partition("/")
+    num = _product(numerator) if numerator not in ("", "1") else ({}, 1.0)
+    if num is None:
+        return None
+    if not denominator:
+        return num
+    den = _product(denominator.strip("()"))
+    if den is None:
+        return None
+    exps = dict(num[0])
+    for k, v in den[0].items():
+        exps[k] = exps.get(k, 0) - v
+    return {k: v for k, v in exps.items() if v}, num[1] / den[1]

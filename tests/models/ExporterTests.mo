@@ -1,0 +1,217 @@
+within;
+package ExporterTests "Small models with closed-form solutions, for testing the exporter"
+  connector VelocityFlange "Translational flange: velocity and force"
+    Real v(unit = "m/s") "Absolute velocity";
+    flow Real f(unit = "N") "Force into the component";
+    annotation(Documentation(info = "<html><p>Acausal connector with velocity as potential: an
+    index-1 formulation (compliant elements own their elongation as state).</p></html>"));
+  end VelocityFlange;
+
+  model Ground "Flange at rest"
+    VelocityFlange flange;
+  equation
+    flange.v = 0;
+    annotation(Documentation(info = "<html><p>Zero velocity.</p></html>"));
+  end Ground;
+
+  model Mass "Sliding mass"
+    parameter Real m(unit = "kg") = 1 "Mass";
+    VelocityFlange flange;
+    Real s(unit = "m", start = 1, fixed = true) "Position";
+    Real v(unit = "m/s", start = 0, fixed = true) "Velocity";
+  equation
+    flange.v = v;
+    der(s) = v;
+    m * der(v) = flange.f;
+    annotation(Documentation(info = "<html><p>Point mass with one flange.</p></html>"));
+  end Mass;
+
+  partial model Compliant "Two flanges with a force between them"
+    VelocityFlange flange_a;
+    VelocityFlange flange_b;
+    Real v_rel(unit = "m/s") "Elongation rate";
+    Real f(unit = "N") "Force on flange_b";
+  equation
+    v_rel = flange_b.v - flange_a.v;
+    flange_b.f = f;
+    flange_a.f = -f;
+    annotation(Documentation(info = "<html><p>Base class of spring and damper.</p></html>"));
+  end Compliant;
+
+  model Spring "Linear spring; its elongation is its state"
+    extends Compliant;
+    parameter Real c(unit = "N/m") = 4 "Stiffness";
+    parameter Real s_rel0(unit = "m") = 1 "Initial elongation";
+    Real s_rel(unit = "m", start = s_rel0, fixed = true) "Elongation";
+  equation
+    der(s_rel) = v_rel;
+    f = -c * s_rel;
+    annotation(Documentation(info = "<html><p>f = -c s_rel on flange_b.</p></html>"));
+  end Spring;
+
+  model Damper "Linear damper"
+    extends Compliant;
+    parameter Real d(unit = "N.s/m") = 0.4 "Damping";
+  equation
+    f = -d * v_rel;
+    annotation(Documentation(info = "<html><p>f = -d v_rel on flange_b.</p></html>"));
+  end Damper;
+
+  model RigidInertias "Index 2: two inertias rigidly connected, each with its own state"
+    Real w1(unit = "rad/s", start = 0, fixed = true) "Speed of inertia 1";
+    Real w2(unit = "rad/s", start = 0, fixed = true) "Speed of inertia 2";
+    Real tau(unit = "N.m") "Torque in the rigid connection";
+  equation
+    2 * der(w1) = 1 - tau;
+    3 * der(w2) = tau;
+    w1 = w2;
+    annotation(Documentation(info = "<html><p>For the structural-error test: the states w1 and
+    w2 are constrained to be equal (balanced, but structurally singular).</p></html>"));
+  end RigidInertias;
+
+  model Unbalanced "One equation too few"
+    Real x(start = 0, fixed = true) "State";
+    Real y "Determined by nothing";
+  equation
+    der(x) = y;
+    annotation(Documentation(info = "<html><p>For the balance-error test.</p></html>"));
+  end Unbalanced;
+
+  model AlgorithmSection "A construct the exporter does not take: an algorithm in a model"
+    Real y "Assigned in an algorithm";
+  algorithm
+    y := time;
+    annotation(Documentation(info = "<html><p>For the unsupported-construct test.</p></html>"));
+  end AlgorithmSection;
+
+  model Decay "Exponential decay: x = x0 exp(-k t)"
+    parameter Real k(unit = "1/s") = 2 "Rate";
+    parameter Real x0 = 3 "Initial value";
+    parameter Real twice_k(unit = "1/s") = 2 * k "A dependent parameter";
+    Real x(start = x0, fixed = true) "Decaying quantity";
+    output Real y "x, as an output";
+  equation
+    der(x) = -k * x;
+    y = x;
+    annotation(Documentation(info = "<html><p>Closed form x0 exp(-k t).</p></html>"));
+  end Decay;
+
+  model MassSpringDamper "Mass between a spring and a damper to ground, from connectors"
+    Ground ground;
+    Mass mass(m = 1);
+    Spring spring(c = 4, s_rel0 = 1);
+    Damper damper(d = 0.4);
+    output Real position(unit = "m") "Mass position";
+  equation
+    connect(ground.flange, spring.flange_a);
+    connect(spring.flange_b, mass.flange);
+    connect(ground.flange, damper.flange_a);
+    connect(damper.flange_b, mass.flange);
+    position = mass.s;
+    annotation(Documentation(info = "<html><p>m s'' + d s' + c s = 0 with s(0) = 1, s'(0) = 0.</p></html>"));
+  end MassSpringDamper;
+
+  model LinearLoop "Load transfer: acceleration depends on the normal load, which depends on it"
+    parameter Real m(unit = "kg") = 2000 "Mass";
+    parameter Real g(unit = "m/s2") = 9.81 "Gravity";
+    parameter Real F(unit = "N") = 4000 "Drive force";
+    parameter Real mu(unit = "1") = 0.05 "Load-dependent loss coefficient";
+    parameter Real h(unit = "1") = 0.2 "Load transfer per unit of acceleration";
+    Real v(unit = "m/s", start = 0, fixed = true) "Speed";
+    Real a(unit = "m/s2") "Acceleration";
+    Real Fz(unit = "N") "Normal load";
+    Real loss(unit = "N") "Loss force";
+  equation
+    der(v) = a;
+    m * a = F - loss;
+    loss = mu * Fz;
+    Fz = m * g + h * m * a;
+    annotation(Documentation(info = "<html><p>a = (F - mu m g)/(m (1 + mu h)).</p></html>"));
+  end LinearLoop;
+
+  model NonlinearLoop "Two algebraic unknowns in a nonlinear loop with a known solution"
+    Real p "Equals 1 + t";
+    Real q "Equals 2 + t";
+    Real x(start = 0, fixed = true) "Integral of p: t + t^2/2";
+  equation
+    // Both equations are monotone in their unknowns: the solution is unique.
+    p + exp(p) + 0.1 * q = (1 + time) + exp(1 + time) + 0.1 * (2 + time);
+    q ^ 3 + q + p = (2 + time) ^ 3 + (2 + time) + (1 + time);
+    der(x) = p;
+    annotation(Documentation(info = "<html><p>Newton from the start values 0.</p></html>"));
+  end NonlinearLoop;
+
+  model Faults "Run-time faults selected by a parameter: 1 NaN derivative, 2 no real root"
+    parameter Integer fault = 0 "0 none, 1 sqrt of a negative number after t = 0.5, 2 z^2 = -1 after t = 0.5";
+    Real x(start = 0, fixed = true) "Integral of z";
+    Real z(start = 1) "Solves z^2 = 1 (or -1)";
+  equation
+    der(x) = if fault == 1 then sqrt(0.5 - time) else z;
+    z ^ 2 = if fault == 2 and time > 0.5 then -1 else 1;
+    annotation(Documentation(info = "<html><p>For the run-time error tests.</p></html>"));
+  end Faults;
+
+  function interpolate "Linear interpolation in a table, clamped at its ends"
+    input Real x "Abscissa";
+    input Real xs[:] "Table abscissae, increasing";
+    input Real ys[size(xs, 1)] "Table ordinates";
+    output Real y "Interpolated ordinate";
+  protected
+    Integer i "Segment";
+  algorithm
+    // rumoca 0.10.2 rejects a while-loop inside an if-branch ("statement without a checked
+    // DAE owner"), so the segment search is a for-loop.
+    i := 1;
+    for k in 1:size(xs, 1) - 1 loop
+      if x > xs[k] then
+        i := k;
+      end if;
+    end for;
+    if x <= xs[1] then
+      y := ys[1];
+    elseif x >= xs[size(xs, 1)] then
+      y := ys[size(xs, 1)];
+    else
+      y := ys[i] + (ys[i + 1] - ys[i]) * (x - xs[i]) / (xs[i + 1] - xs[i]);
+    end if;
+    annotation(Documentation(info = "<html><p>Piecewise linear.</p></html>"));
+  end interpolate;
+
+  model Table "A table function and a 2-D parameter table sliced by an Integer parameter"
+    parameter Real xs[4] = {0, 1, 2, 3} "Abscissae";
+    parameter Real ys[2, 4] = {{0, 10, 5, 5}, {1, 2, 3, 4}} "Two rows of ordinates";
+    parameter Integer row = 1 "Row of ys to use";
+    output Real y "ys[row, :] interpolated at time";
+  equation
+    y = interpolate(time, xs, ys[row, :]);
+    annotation(Documentation(info = "<html><p>Piecewise linear in time.</p></html>"));
+  end Table;
+
+  model Counter "Events at known times: x = t crosses 0.35, 0.7, 1.05, ..."
+    parameter Real period(unit = "s") = 0.35 "Time between events";
+    Real x(start = 0, fixed = true) "Equals time";
+    discrete Integer count(start = 0) "Number of events";
+    discrete Real next(start = 0.35, unit = "s") "Time of the next event";
+    discrete Real last_event(start = 0, unit = "s") "Value of x at the last event";
+  equation
+    der(x) = 1;
+    when x > pre(next) then
+      count = pre(count) + 1;
+      next = pre(next) + period;
+      last_event = x;
+    end when;
+    annotation(Documentation(info = "<html><p>count = floor(t/period).</p></html>"));
+  end Counter;
+
+  model Driven "A first-order lag driven by an input"
+    input Real u "Input";
+    parameter Real T(unit = "s") = 0.5 "Time constant";
+    Real x(start = 0, fixed = true) "Lagged input";
+    output Real y "x";
+  equation
+    T * der(x) = u - x;
+    y = x;
+    annotation(Documentation(info = "<html><p>x = u (1 - exp(-t/T)) for a constant u.</p></html>"));
+  end Driven;
+  annotation(Documentation(info = "<html><p>Test models of the exporter.</p></html>"));
+end ExporterTests;
