@@ -34,6 +34,7 @@ static inline int int_sign(int a) { return (a > 0) - (a < 0); }
 static inline int int_div(int a, int b) { return b == 0 ? 0 : a / b; }
 static inline int int_rem(int a, int b) { return b == 0 ? 0 : a % b; }
 static inline int int_mod(int a, int b) { return b == 0 ? 0 : a - (int)floor((double)a / b) * b; }
+static inline double square(double a) { return a * a; }
 static inline double real_sign(double a) { return (double)((a > 0) - (a < 0)); }
 static inline double real_div(double a, double b) { return trunc(a / b); }
 static inline double real_mod(double a, double b) { return a - floor(a / b) * b; }

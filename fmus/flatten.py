@@ -107,11 +107,14 @@ def load(path: str, model_name: str) -> ir.FlatModel:
     except rumoca.RumocaError as exc:
         balance = re.search(r"unbalanced model: (\d+) equations, (\d+) unknowns", str(exc))
         if not balance:
-            raise ModelError(f"{path}: rumoca could not compile {model_name}:\n{exc}") from None
+            raise ModelError(f"{path}: rumoca could not compile {model_name}:\n{exc}"
+                             f"{_where_rumoca_failed(path, model_name, str(exc))}") from None
         compiled = _padded(path, model_name, int(balance.group(2)) - int(balance.group(1)), exc)
         padded = True
     flat = compiled.to_dict("flat")
-    sources = _Sources(compiled.to_dict("dae")["source_map"]["files"])
+    # rumoca parses the whole package; the model depends on the files its spans point into.
+    used = {int(i) for i in re.findall(r'"source": (\d+)', json.dumps(flat))}
+    sources = _Sources([f for f in compiled.to_dict("dae")["source_map"]["files"] if f[0] in used])
     if padded:
         flat["variables"].pop(_PAD, None)
         # The padding equations are the ones that mention no variable.
@@ -121,6 +124,31 @@ def load(path: str, model_name: str) -> ir.FlatModel:
 
 
 _PAD = "fmus_balance_padding"
+
+
+def _where_rumoca_failed(path: str, model_name: str, message: str) -> str:
+    """Source locations for a rumoca error: its validator's diagnostics (file:line:column with
+    the source line), or else the first line that uses a name the message quotes."""
+    try:
+        diagnostics = rumoca.validate(path, model=model_name)
+    except Exception:  # the validator is only a help for the message
+        diagnostics = []
+    found = [d.message for d in diagnostics if getattr(d, "level", "") == "error"]
+    if found:
+        return "\n" + "\n".join(found)
+    files = [path] if not path.endswith("package.mo") else [
+        os.path.join(d, f) for d, _, names in os.walk(os.path.dirname(path)) for f in names
+        if f.endswith(".mo")]
+    notes = []
+    for name in sorted(set(re.findall(r"'([A-Za-z_][\w.]*)'", message))):
+        word = re.compile(r"\b" + re.escape(name.split(".")[-1]) + r"\b")
+        for f in sorted(files):
+            with open(f) as source:
+                hit = next((k for k, line in enumerate(source, 1) if word.search(line)), None)
+            if hit:
+                notes.append(f"{f}:{hit}: '{name}' is used here")
+                break
+    return "\n" + "\n".join(notes) if notes else ""
 
 
 def _padded(path: str, model_name: str, missing: int, error) -> "rumoca.Model":
@@ -165,6 +193,10 @@ class _Translator:
         for name, fn in flat.get("functions", {}).items():
             self.functions[name] = self.function(name, fn)
         declared = list(flat["variables"].items())
+        # Register every variable first: a start value or binding may refer to a variable
+        # declared further down.
+        for name, var in declared:
+            self.register(name, var)
         for name, var in declared:
             self.declare(name, var)
         equations = []
@@ -189,7 +221,16 @@ class _Translator:
             functions=self.functions, n_relations=self.n_relations,
             source_files=self.sources.paths())
 
-    def declare(self, name: str, var: dict):
+    def register(self, name: str, var: dict):
+        """Enters the variable's elements (type, variability, shape) without its attributes."""
+        vtype, variability, causality, dims, names = self.kinds(name, var)
+        for element in names:
+            self.variables[element] = ir.Variable(name=element, type=vtype,
+                                                  variability=variability, causality=causality)
+        if dims:
+            self.arrays[name] = (dims, names)
+
+    def kinds(self, name: str, var: dict):
         ctx = _Context(where=self.sources.location(var.get("source_span")))
         type_id = var["type_id"]
         canonical = self.flat["effective_types"][str(type_id)]["canonical_type"]
@@ -208,13 +249,17 @@ class _Translator:
             causality = "local"   # inputs/outputs of sub-components are ordinary variables
         dims = tuple(var["dims"])
         indices = list(itertools.product(*[range(1, n + 1) for n in dims])) if dims else [()]
+        names = [f"{name}[{','.join(map(str, i))}]" if i else name for i in indices]
+        return vtype, variability, causality, dims, names
+
+    def declare(self, name: str, var: dict):
+        ctx = _Context(where=self.sources.location(var.get("source_span")))
+        vtype, variability, causality, dims, names = self.kinds(name, var)
+        indices = [_index_of(n) for n in names]
         fixed = var.get("fixed")
         if isinstance(fixed, list):
             fixed = any(bool(f) for f in fixed) if fixed else None
-        names = []
-        for index in indices:
-            element = f"{name}[{','.join(map(str, index))}]" if index else name
-            names.append(element)
+        for element, index in zip(names, indices):
             ectx = ctx.but(element=index or None)
             start = self.optional_expr(var.get("start"), ectx)
             binding = None
@@ -233,8 +278,6 @@ class _Translator:
                 min=self.literal(var.get("min"), ectx), max=self.literal(var.get("max"), ectx),
                 nominal=self.literal(var.get("nominal"), ectx),
                 array=name if dims else None, location=ctx.where)
-        if dims:
-            self.arrays[name] = (dims, names)
 
     def check_parameter_binding(self, var: ir.Variable):
         for node in ir.walk(var.binding):
@@ -581,6 +624,12 @@ class _Translator:
             self.unsupported(f"reference to {name}{'[...]' if subs else ''} (not a variable of "
                              "the flat model)", ctx, node)
         shape, elements = self.arrays[name]
+        if subs and None in subs and ctx.element is not None:
+            # An array equation or binding over a slice (`c = k[surface, :]`): the colons
+            # take the element's indices in order.
+            free = iter(ctx.element)
+            subs = [next(free, None) if s is None else s for s in subs]
+            subs = [ir.Const(s, ir.INTEGER) if isinstance(s, int) else s for s in subs]
         if not subs:
             if ctx.element is not None and len(ctx.element) == len(shape):
                 return ir.Ref(_element_name(name, ctx.element))

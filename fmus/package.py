@@ -12,7 +12,8 @@ import zipfile
 RUNTIME = os.path.join(os.path.dirname(os.path.abspath(__file__)), "runtime")
 FMI_HEADERS = os.path.join(RUNTIME, "fmi2")
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Wno-unused-parameter",
-          "-Wno-unused-function", "-fvisibility=hidden"]
+          "-Wno-unused-function", "-Werror=implicit-function-declaration",
+          "-fvisibility=hidden"]
 
 
 class BuildError(Exception):

@@ -1,0 +1,27 @@
+within HMMWV.Assemblies;
+model AutomaticTransmission "6-speed automatic transmission: massless gear train and shift schedule"
+  parameter Real ratios[6](each unit="1") = {3.10, 1.81, 1.41, 1.00, 0.71, 0.61} "Gear ratios, Table 3"
+    annotation(Dialog(group="Gears"));
+  parameter Real eta(unit="1") = 1 "Mesh efficiency (the paper models none)" annotation(Dialog(group="Gears"));
+  parameter Real T_shift(unit="s") = 0.4 "Shift duration" annotation(Dialog(group="Shift"));
+  HMMWV.Interfaces.Flange_a flange_a "Input shaft (turbine)";
+  HMMWV.Interfaces.Flange_b flange_b "Output shaft (propeller shaft to the transfer case)";
+  HMMWV.Interfaces.RealInput throttle(unit="1") "Throttle 0..1 (for the shift schedule)";
+  HMMWV.Interfaces.IntegerOutput gear "Engaged gear";
+  HMMWV.Interfaces.RealOutput ratio(unit="1") "Current ratio w_in/w_out";
+  HMMWV.Components.Mechanics.VariableGear gearbox(eta=eta) "Massless gear train";
+  HMMWV.Components.Transmission.ShiftSchedule schedule(ratios=ratios, T_shift=T_shift) "Shift logic";
+  HMMWV.Sensors.SpeedSensor outputSpeed "Output shaft speed for the shift logic";
+equation
+  connect(flange_a, gearbox.flange_a);
+  connect(gearbox.flange_b, flange_b);
+  connect(outputSpeed.flange, flange_b);
+  connect(outputSpeed.w, schedule.w_out);
+  connect(throttle, schedule.throttle);
+  connect(schedule.ratio, gearbox.ratio_in);
+  connect(schedule.gear, gear);
+  connect(schedule.ratio, ratio);
+  annotation(Documentation(info="<html><p>Stepped AT of Figure 7 / Table 3. The gear train is
+massless (no inertia state), so it can sit between the engine/converter inertia and the wheel
+inertias. Shift logic and transition: <code>Components.Transmission.ShiftSchedule</code>.</p></html>"));
+end AutomaticTransmission;

@@ -1,0 +1,59 @@
+within HMMWV.Assemblies;
+model DrivelineChassis "4WD driveline (transfer case, final drives), two axles with tyres, body"
+  parameter Integer surface(min=1, max=4) = 1 "Road surface: 1 dry tarmac, 2 wet tarmac, 3 snow, 4 ice"
+    annotation(Dialog(group="Road"));
+  parameter Real k[4, 4](each unit="1") = [10, 1.9, 1.0, 0.97; 12, 2.3, 0.82, 1.0; 5, 2.0, 0.3, 1.0; 4, 2.0, 0.1, 1.0]
+    "Pacejka k0..k3 (columns) per surface (rows), Table 1" annotation(Dialog(group="Road"));
+  parameter Real i_final(unit="1") = 4.10 "Final drive ratio, Table 3" annotation(Dialog(group="Driveline"));
+  parameter Real i_transfer(unit="1") = 1 "Transfer case ratio (high range)" annotation(Dialog(group="Driveline"));
+  parameter Real R(unit="m") = 0.465 "Wheel radius, Table 3" annotation(Dialog(group="Wheels"));
+  parameter Real J_wheel(unit="kg.m2") = 4.5 "Inertia per wheel, Table 3" annotation(Dialog(group="Wheels"));
+  parameter Real c_wheel(unit="N.m.s/rad") = 0.10 "Viscous friction per wheel, Table 3" annotation(Dialog(group="Wheels"));
+  parameter Real m(unit="kg") = 2400 "Vehicle mass" annotation(Dialog(group="Body"));
+  parameter Real A(unit="m2") = 3.6 "Frontal area" annotation(Dialog(group="Body"));
+  parameter Real Cd(unit="1") = 0.29 "Drag coefficient, Table 3" annotation(Dialog(group="Body"));
+  parameter Real Cr(unit="1") = 0.01 "Rolling resistance coefficient, Table 3" annotation(Dialog(group="Body"));
+  parameter Real v_start(unit="m/s") = 0 "Initial vehicle speed (wheels start rolling without slip)"
+    annotation(Dialog(group="Initialization"));
+  HMMWV.Interfaces.Flange_a flange_prop "Propeller shaft from the transmission";
+  HMMWV.Interfaces.RealInput grade(unit="rad") "Road grade";
+  HMMWV.Interfaces.RealOutput v(unit="m/s") "Vehicle speed";
+  HMMWV.Interfaces.RealOutput a(unit="m/s2") "Vehicle acceleration";
+  HMMWV.Interfaces.RealOutput x(unit="m") "Distance";
+  HMMWV.Interfaces.RealOutput w_front(unit="rad/s") "Front wheel speed";
+  HMMWV.Interfaces.RealOutput w_rear(unit="rad/s") "Rear wheel speed";
+  HMMWV.Interfaces.RealOutput slip_front(unit="1") "Front slip";
+  HMMWV.Interfaces.RealOutput slip_rear(unit="1") "Rear slip";
+  HMMWV.Components.Mechanics.OpenDifferential transferCase(i=i_transfer) "Transfer case, open centre differential";
+  HMMWV.Components.Mechanics.IdealGear finalDriveFront(i=i_final) "Front differential / final drive";
+  HMMWV.Components.Mechanics.IdealGear finalDriveRear(i=i_final) "Rear differential / final drive";
+  HMMWV.Components.Chassis.Axle axleFront(R=R, J=2*J_wheel, c_f=2*c_wheel, surface=surface, k=k, w_start=v_start/R) "Front axle";
+  HMMWV.Components.Chassis.Axle axleRear(R=R, J=2*J_wheel, c_f=2*c_wheel, surface=surface, k=k, w_start=v_start/R) "Rear axle";
+  HMMWV.Components.Chassis.Body body(m=m, A=A, Cd=Cd, Cr=Cr, v_start=v_start) "Body";
+equation
+  connect(flange_prop, transferCase.flange_a);
+  connect(transferCase.flange_b, finalDriveFront.flange_a);
+  connect(transferCase.flange_c, finalDriveRear.flange_a);
+  connect(finalDriveFront.flange_b, axleFront.flange);
+  connect(finalDriveRear.flange_b, axleRear.flange);
+  connect(axleFront.hub, body.flange);
+  connect(axleRear.hub, body.flange);
+  connect(body.Fz_front, axleFront.Fz);
+  connect(body.Fz_rear, axleRear.Fz);
+  connect(grade, body.grade);
+  connect(body.v, v);
+  connect(body.a, a);
+  connect(body.x, x);
+  connect(axleFront.w, w_front);
+  connect(axleRear.w, w_rear);
+  connect(axleFront.slip, slip_front);
+  connect(axleRear.slip, slip_rear);
+  annotation(Documentation(info="<html>
+<p>Figure 6: transmission output -> transfer case with an open centre differential (equal
+torque split) -> front and rear final drives 4.10 -> lumped axles -> body. Shafts are massless;
+the states are the two axle speeds, the vehicle speed and the distance. The propeller-shaft
+speed is <code>4.10 (w_front + w_rear)/2</code>.</p>
+<p>The surface is an Integer parameter selecting a row of the 2-D table <code>k</code>
+(Table 1): 1 dry tarmac, 2 wet tarmac, 3 snow, 4 ice. Other surfaces: change a row of <code>k</code>.</p>
+</html>"));
+end DrivelineChassis;

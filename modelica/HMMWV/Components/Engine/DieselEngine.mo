@@ -1,0 +1,95 @@
+within HMMWV.Components.Engine;
+model DieselEngine "Turbocharged diesel: torque map, throttle lag (10), idle governor, fuel map"
+  HMMWV.Interfaces.Flange_b flange "Crankshaft flange";
+  HMMWV.Interfaces.RealInput throttle(unit="1") "Throttle command 0..1 (saturated)";
+  HMMWV.Interfaces.RealOutput w_engine(unit="rad/s") "Engine speed";
+  HMMWV.Interfaces.RealOutput tau_engine(unit="N.m") "Engine brake torque delivered at the crankshaft";
+  HMMWV.Interfaces.RealOutput fuel_rate(unit="kg/s") "Fuel mass flow";
+  HMMWV.Interfaces.RealOutput fuel_mass(unit="kg", start=0, fixed=true) "Fuel burnt since t = 0";
+
+  parameter Real T_rated(unit="N.m") = 320 "Rated (peak) torque, Table 2"
+    annotation(Dialog(group="Torque map"));
+  parameter Real N_fl[:](each unit="rev/min") = {600, 800, 1200, 1600, 2000, 2400, 2800, 3033, 3200, 3400, 3600}
+    "Engine speeds of the full-load curve" annotation(Dialog(group="Torque map"));
+  parameter Real T_fl[size(N_fl, 1)](each unit="N.m") = {150, 200, 280, 315, 320, 320, 320, 320, 305, 280, 0}
+    "Full-load torque (Figure 3 not in the text: design default; 0 at the 3600 rpm governor)"
+    annotation(Dialog(group="Torque map"));
+  parameter Real u_spec[:](each unit="1") = {0, 10, 15, 20, 35, 50, 70, 85, 95, 100}
+    "Throttle settings of Table 2 in %" annotation(Dialog(group="Torque map"));
+  parameter Real T_spec[size(u_spec, 1)](each unit="N.m") = {32, 93, 175, 213, 248, 282, 310, 316, 319, 320}
+    "Specific maximum torque of Table 2; f(u) = T_spec(u)/T_rated" annotation(Dialog(group="Torque map"));
+  parameter Real c_fr0(unit="N.m") = 15 "Motoring friction, constant term"
+    annotation(Dialog(group="Motoring friction T_fric = c0 + c1 N/1000 + c2 (N/1000)^2, N in rpm"));
+  parameter Real c_fr1(unit="N.m") = 12 "Motoring friction, linear term (per 1000 rpm)"
+    annotation(Dialog(group="Motoring friction T_fric = c0 + c1 N/1000 + c2 (N/1000)^2, N in rpm"));
+  parameter Real c_fr2(unit="N.m") = 3 "Motoring friction, quadratic term (per (1000 rpm)^2)"
+    annotation(Dialog(group="Motoring friction T_fric = c0 + c1 N/1000 + c2 (N/1000)^2, N in rpm"));
+  parameter Real w_fr_eps(unit="rad/s") = 1 "Speed below which friction fades out (standstill)"
+    annotation(Dialog(group="Motoring friction T_fric = c0 + c1 N/1000 + c2 (N/1000)^2, N in rpm"));
+  parameter Real tau_es(unit="s") = 0.01 "Equivalent throttle/combustion lag, eq. (10), Table 3"
+    annotation(Dialog(group="Dynamics"));
+  parameter Real N_idle(unit="rev/min") = 800 "Idle speed set point of the governor"
+    annotation(Dialog(group="Idle governor"));
+  parameter Real k_gov(unit="s/rad") = 0.02 "Governor gain: throttle fraction per rad/s below idle (0.21 %/rpm)"
+    annotation(Dialog(group="Idle governor"));
+  parameter Real eta_ind(unit="1") = 0.42 "Indicated efficiency of the Willans fuel map"
+    annotation(Dialog(group="Fuel"));
+  parameter Real LHV(unit="J/kg") = 42.8e6 "Lower heating value of diesel"
+    annotation(Dialog(group="Fuel"));
+  parameter Real mdot_idle(unit="kg/s") = 0.3e-3 "Fuel flow added at idle speed, scaled with speed"
+    annotation(Dialog(group="Fuel"));
+  parameter Real mu_start(unit="1") = 0 "Initial lagged throttle"
+    annotation(Dialog(group="Initialization"));
+  final parameter Real w_idle(unit="rad/s") = N_idle*2*3.141592653589793/60 "Idle speed";
+
+  Real mu_e(unit="1", start=mu_start, fixed=true) "Lagged throttle (transfer coefficient of eq. (10)), 0..1";
+  Real u_t(unit="1") "Throttle in % saturated to 0..100 (the paper's u_t)";
+  Real u_gov(unit="1") "Governor throttle fraction";
+  Real u_eff(unit="1") "Effective throttle in % seen by the torque map";
+  Real N(unit="rev/min") "Engine speed in rpm";
+  Real f(unit="1") "Throttle characteristic f(u) = T_spec(u)/T_rated";
+  Real T_full(unit="N.m") "Full-load torque at the current speed";
+  Real T_fric(unit="N.m") "Motoring friction torque";
+  Real T_e(unit="N.m") "Engine brake torque";
+equation
+  u_t = 100*noEvent(min(max(throttle, 0), 1));
+  tau_es*der(mu_e) = 0.01*u_t - mu_e;
+  N = flange.w*60/(2*3.141592653589793);
+  u_gov = noEvent(min(max(k_gov*(w_idle - flange.w), 0), 1));
+  u_eff = 100*noEvent(min(mu_e + u_gov, 1));
+  f = HMMWV.Functions.interp1(u_eff, u_spec, T_spec)/T_rated;
+  T_full = HMMWV.Functions.interp1(N, N_fl, T_fl);
+  T_fric = (c_fr0 + c_fr1*abs(N)/1000 + c_fr2*(N/1000)^2)*tanh(flange.w/w_fr_eps);
+  T_e = f*T_full - (1 - f)*T_fric;
+  flange.tau = -T_e;
+  w_engine = flange.w;
+  tau_engine = T_e;
+  fuel_rate = noEvent(max(T_e + T_fric, 0)*max(flange.w, 0))/(eta_ind*LHV) + mdot_idle*noEvent(max(flange.w, 0))/w_idle;
+  der(fuel_mass) = fuel_rate;
+  annotation(Documentation(info="<html>
+<p>Torque map (Figure 3 / Table 2, design-note form):
+<code>T_e(u, N) = f(u) T_full(N) - (1 - f(u)) T_fric(N)</code>, with the throttle characteristic
+<code>f(u) = T_spec(u)/320</code> from Table 2's \"specific maximum torque\" column, the full-load
+curve <code>T_full(N)</code> (design default; Figure 3 is not in the text) and the motoring friction
+<code>T_fric = 15 + 12 N/1000 + 3 (N/1000)^2</code> N.m. The friction term gives engine braking when
+the throttle closes (the paper has no brakes). Both tables are interpolated linearly with end
+clamping. The engine is massless here; its inertia is the lumped <code>Ie + Ip</code> of eq. (12).</p>
+<p>Throttle lag, eq. (10): <code>tau_es der(mu_e) = 0.01 u_t - mu_e</code>, <code>u_t</code> in %
+saturated to 0..100 (the FMU port is 0..1 and is converted here).</p>
+<p><b>Idle governor</b> (not in the paper; without it the engine stalls at zero throttle): a
+proportional fuelling <code>u_gov = k_gov (w_idle - w)</code>, clamped to 0..1, added to the lagged
+throttle (electronic fuelling, not delayed by the pedal lag). With <code>k_gov = 0.02 s/rad</code>
+(0.21 % per rpm) the engine holds 800 rpm unloaded and 752 rpm against the converter's stall
+load (36 N.m at zero throttle, turbine held); the closed loop time constant is about 25 ms, no
+faster than the converter dynamics already present.</p>
+<p><b>Fuel</b> (Figure 4 is not in the text; design default, a Willans-type map):
+<code>mdot = max(T_e + T_fric, 0) w/(eta_ind LHV) + mdot_idle w/w_idle</code>. As written in the
+design note the speed-proportional idle term stays on at load; the best BSFC of this map is then
+about 268 g/kWh (1600 rpm, full load), not the 230 g/kWh the note quotes (without the idle term
+it is 227 g/kWh). Set <code>mdot_idle = 0</code> to drop it. Integrated to
+<code>fuel_mass</code> (divide by 0.832 kg/L for litres).</p>
+<p>Departures: the paper calls the engine 150 kW but its torque data (320 N.m at 3033 rpm) give
+about 102 kW; the torque data are used. Friction is faded to zero below about 1 rad/s with a
+<code>tanh</code> so that a stopped engine does not run backwards.</p>
+</html>"));
+end DieselEngine;

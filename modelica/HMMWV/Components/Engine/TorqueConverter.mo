@@ -1,0 +1,47 @@
+within HMMWV.Components.Engine;
+model TorqueConverter "Torque converter without lock-up, eqs. (13)-(15), with overrun"
+  extends HMMWV.Interfaces.PartialTwoFlanges;
+  parameter Real SR_tab[:](each unit="1") = {0, 0.2, 0.4, 0.6, 0.7, 0.8, 0.87, 0.92, 0.96, 0.99, 1.0}
+    "Speed ratios of the characteristic (Figure 5 not in the text: design default)"
+    annotation(Dialog(group="Characteristic"));
+  parameter Real K_tab[size(SR_tab, 1)](each unit="1") = {125, 126, 128, 132, 136, 145, 160, 200, 320, 900, 1e5}
+    "Capacity factor K in rpm/sqrt(N.m) (1e5 stands for infinity at coupling)"
+    annotation(Dialog(group="Characteristic"));
+  parameter Real TR_tab[size(SR_tab, 1)](each unit="1") = {2.20, 1.96, 1.72, 1.48, 1.36, 1.20, 1.00, 1.00, 1.00, 1.00, 1.00}
+    "Torque ratio TR" annotation(Dialog(group="Characteristic"));
+  parameter Real w_eps(unit="rad/s") = 1e-3 "Speed floor of the speed-ratio denominator"
+    annotation(Dialog(group="Numerics"));
+  Real w_p(unit="rad/s") "Pump (engine side) speed";
+  Real w_t(unit="rad/s") "Turbine (transmission side) speed";
+  Real SR(unit="1") "Speed ratio, eq. (15): slower over faster member";
+  Real K(unit="1") "Capacity factor in rpm/sqrt(N.m)";
+  Real TR(unit="1") "Torque ratio";
+  Real T_p(unit="N.m") "Pump torque (load on the engine)";
+  Real T_t(unit="N.m") "Turbine torque (delivered to the transmission)";
+protected
+  constant Real rpm = 60/(2*3.141592653589793) "rpm per rad/s";
+equation
+  w_p = flange_a.w;
+  w_t = flange_b.w;
+  SR = noEvent(if w_p >= w_t then w_t/max(w_p, w_eps) else w_p/max(w_t, w_eps));
+  K = HMMWV.Functions.interp1(SR, SR_tab, K_tab);
+  TR = noEvent(if w_p >= w_t then HMMWV.Functions.interp1(SR, SR_tab, TR_tab) else 1);
+  T_p = noEvent(if w_p >= w_t then (rpm*w_p)*abs(rpm*w_p)/K^2 else -(rpm*w_t)*abs(rpm*w_t)/K^2);
+  T_t = TR*T_p;
+  flange_a.tau = T_p;
+  flange_b.tau = -T_t;
+  annotation(Documentation(info="<html>
+<p>Eqs. (13)-(15): <code>SR = N_t/N_e</code>, <code>T_p = (N_e/K(SR))^2</code> with N in rpm and K
+in rpm/sqrt(N.m), <code>T_t = TR(SR) T_p</code>. K and TR are the design note's default curves
+(Figure 5 is not in the text), interpolated linearly with end clamping.</p>
+<p><b>Overrun</b> (turbine faster than pump, coasting; not in the paper): the roles swap,
+<code>T_p = -(N_t/K(N_e/N_t))^2</code> and <code>TR = 1</code>, so the engine is dragged along and
+brakes the vehicle. Both branches give (almost) zero torque at <code>SR = 1</code> because
+<code>K(1) = 1e5</code>; the residual step is <code>2 (N/1e5)^2</code>, about 2e-3 N.m at 3000 rpm,
+so the branch switch needs no event and is wrapped in <code>noEvent</code>. The speed-ratio
+denominators are floored at <code>w_eps</code> and the squares are written <code>N |N|</code>, so the
+model stays finite and odd at standstill and for negative speeds.</p>
+<p>No lock-up clutch (the paper has none) and no turbine inertia (the turbine is massless so that
+the gearbox behind it need not carry an inertia state).</p>
+</html>"));
+end TorqueConverter;

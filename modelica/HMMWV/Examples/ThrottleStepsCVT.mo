@@ -1,0 +1,18 @@
+within HMMWV.Examples;
+model ThrottleStepsCVT "Tip-in / part-load / tip-out with the CVT: ratio response to throttle steps"
+  parameter Real u1(unit="1") = 1 "Throttle from 0 to t1";
+  parameter Real u2(unit="1") = 0.15 "Throttle from t1 to t2";
+  parameter Real u3(unit="1") = 0 "Throttle after t2";
+  parameter Real t1(unit="s") = 12 "End of the full-throttle phase";
+  parameter Real t2(unit="s") = 40 "Start of the coast-down";
+  parameter Integer surface = 1 "Road surface";
+  Real throttle(unit="1") "Throttle";
+  HMMWV.Vehicles.VehicleCVT vehicle(surface=surface) "Vehicle";
+equation
+  throttle = if time < t1 then u1 else if time < t2 then u2 else u3;
+  vehicle.throttle = throttle;
+  vehicle.grade = 0;
+  annotation(Documentation(info="<html><p>Full throttle, then 15 %, then zero throttle: the OOL
+target drops from 2426 rpm to 1244 rpm and then to its 1000 rpm floor, and the ratio follows through
+the two pulley actuators.</p></html>"));
+end ThrottleStepsCVT;

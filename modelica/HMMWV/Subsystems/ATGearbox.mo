@@ -1,0 +1,31 @@
+within HMMWV.Subsystems;
+model ATGearbox "FMU: 6-speed automatic transmission with shift schedule"
+  input Real tau_in(unit="N.m") "Input (turbine) torque";
+  input Real w_out(unit="rad/s") "Output (propeller shaft) speed";
+  input Real throttle(unit="1", min=0, max=1) "Throttle 0..1 for the shift schedule";
+  output Real w_in(unit="rad/s") "Input (turbine) speed";
+  output Real tau_out(unit="N.m") "Output torque to the propeller shaft";
+  output Integer gear "Engaged gear 1..6";
+  output Real ratio(unit="1") "Current ratio w_in/w_out";
+  HMMWV.Assemblies.AutomaticTransmission transmission "Gear train and shift logic";
+  HMMWV.Sources.Torque inputTorque "Imposes the turbine torque";
+  HMMWV.Sensors.SpeedSensor inputSpeed "Measures the input speed";
+  HMMWV.Sensors.TorqueSensor outputTorque "Measures the output torque";
+  HMMWV.Sources.Speed outputSpeed "Imposes the propeller-shaft speed";
+equation
+  inputTorque.tau = tau_in;
+  connect(inputTorque.flange, transmission.flange_a);
+  connect(inputSpeed.flange, transmission.flange_a);
+  connect(transmission.flange_b, outputTorque.flange_a);
+  connect(outputTorque.flange_b, outputSpeed.flange);
+  outputSpeed.w_ref = w_out;
+  transmission.throttle = throttle;
+  w_in = inputSpeed.w;
+  tau_out = outputTorque.tau;
+  gear = transmission.gear;
+  ratio = transmission.ratio;
+  annotation(Documentation(info="<html><p>Co-simulation unit of the AT. The input flange is driven
+by the turbine torque, the output flange by the propeller-shaft speed; no continuous states
+(the gear train is massless), only the discrete gear and shift-ramp variables. See
+<code>Assemblies.AutomaticTransmission</code>.</p></html>"));
+end ATGearbox;

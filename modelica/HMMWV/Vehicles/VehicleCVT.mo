@@ -1,0 +1,19 @@
+within HMMWV.Vehicles;
+model VehicleCVT "Whole vehicle with the electro-mechanical CVT"
+  extends PartialVehicle;
+  output Real ratio_ref(unit="1") "Wanted ratio from the OOL logic";
+  output Real r_driver(unit="m") "Driver pulley belt radius";
+  output Real r_driven(unit="m") "Driven pulley belt radius";
+  HMMWV.Assemblies.ContinuouslyVariableTransmission transmission "CVT";
+equation
+  connect(turbineTorque.flange_b, transmission.flange_a);
+  connect(transmission.flange_b, propTorque.flange_a);
+  transmission.throttle = throttle;
+  ratio = transmission.ratio;
+  ratio_ref = transmission.ratio_ref;
+  r_driver = transmission.r_driver;
+  r_driven = transmission.r_driven;
+  annotation(Documentation(info="<html><p>EngineTC + CVT + Vehicle of the co-simulation in one
+model. States: those of <code>VehicleAT</code> without the gear, plus six actuator states. The
+torque converter stays in the driveline (the paper keeps it for both transmissions).</p></html>"));
+end VehicleCVT;
