@@ -9,6 +9,10 @@ from . import ir, structure
 from .units import base_unit
 
 GENERATOR = "fmus (Modelica -> FMI 2.0 via rumoca)"
+# The categories the runtime logs under (fmus/runtime/logging.c).
+LOG_CATEGORIES = [("logError", "errors of the model or of its use"),
+                  ("logStatusError", "calls that return fmi2Error"),
+                  ("logInfo", "events, steps and other progress (with debug logging on)")]
 
 
 def _number(value) -> str:
@@ -112,6 +116,10 @@ def render(model: ir.FlatModel, roles: structure.Roles, slots: dict, identifier:
                     attrs["factor"] = repr(factor)
                 lines.append(f"    <Unit{_attributes(name=u)}><BaseUnit{_attributes(**attrs)}/></Unit>")
         lines.append("  </UnitDefinitions>")
+    lines.append("  <LogCategories>")
+    for category, text in LOG_CATEGORIES:
+        lines.append(f"    <Category{_attributes(name=category, description=text)}/>")
+    lines.append("  </LogCategories>")
     lines.append("  <DefaultExperiment" + _attributes(startTime="0.0", stopTime="1.0",
                                                         tolerance="1e-06") + "/>")
     lines.append("  <ModelVariables>")

@@ -80,14 +80,14 @@ extern const ModelDefinition MODEL;
 
 /* The runtime side: the instance.  The generated code uses only the fields below the line. */
 struct ModelInstance {
-    /* --- owned by the runtime (fmi2Functions.c, cosimulation.c) --- */
+    /* --- owned by the runtime (fmi2_api.c, events.c, cosimulation.c) --- */
     fmi2String instance_name;
     fmi2Type type;
     const fmi2CallbackFunctions *callbacks;
     fmi2Boolean logging_on;
     int fmi_state;          /* FMI 2.0 state machine (runtime.h) */
     int needs_evaluation;   /* set by fmi2Set*, cleared by a successful evaluate */
-    void *solver;           /* integrator workspace (Co-Simulation) */
+    void *solver;           /* the runtime's private data (runtime.h: RuntimeData) */
     double *newton_work;    /* max_block_size * (max_block_size + 6) doubles */
     double tolerance;       /* relative tolerance from fmi2SetupExperiment (default 1e-6) */
     double stop_time;

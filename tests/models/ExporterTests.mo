@@ -45,16 +45,16 @@ package ExporterTests "Small models with closed-form solutions, for testing the 
     Real s_rel(unit = "m", start = s_rel0, fixed = true) "Elongation";
   equation
     der(s_rel) = v_rel;
-    f = -c * s_rel;
-    annotation(Documentation(info = "<html><p>f = -c s_rel on flange_b.</p></html>"));
+    f = c * s_rel;
+    annotation(Documentation(info = "<html><p>f = c s_rel, pulling flange_b back (sign convention of Modelica.Mechanics.Translational).</p></html>"));
   end Spring;
 
   model Damper "Linear damper"
     extends Compliant;
     parameter Real d(unit = "N.s/m") = 0.4 "Damping";
   equation
-    f = -d * v_rel;
-    annotation(Documentation(info = "<html><p>f = -d v_rel on flange_b.</p></html>"));
+    f = d * v_rel;
+    annotation(Documentation(info = "<html><p>f = d v_rel (sign convention of Modelica.Mechanics.Translational).</p></html>"));
   end Damper;
 
   model RigidInertias "Index 2: two inertias rigidly connected, each with its own state"

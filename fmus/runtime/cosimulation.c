@@ -1,0 +1,357 @@
+/* cosimulation.c - fmi2DoStep: integration over one communication step, with state events
+ * located inside the step.
+ *
+ * Inputs are held constant over the step.  The method is the Integer parameter solver.method:
+ *   1 Rosenbrock23 - the L-stable Rosenbrock-W pair of Shampine & Reichelt's ode23s, with a
+ *     forward-difference Jacobian (and df/dt) that is kept across steps and communication points
+ *     until a step is rejected with it, an event occurs or an input changes;
+ *   2 Bogacki-Shampine 3(2), explicit, error-controlled (ode23);
+ *   3 Bogacki-Shampine 3 with a fixed step (ode3);  4 classical Runge-Kutta with a fixed step.
+ * The fixed-step methods divide the communication step into ceil(h / solver.step) equal steps
+ * (one step if solver.step <= 0).
+ * The adaptive ones keep their step size across communication points, never step past the
+ * communication point and take at most solver.step (if > 0).  Their error test is
+ * |err_i| <= rtol * max(|x_i|, |x_new_i|) + atol with rtol = the tolerance of
+ * fmi2SetupExperiment and atol = rtol (the convention of Modelica tools, atol = rtol * nominal,
+ * with the nominal value 1 of our states).
+ *
+ * Events: after every step the signs of the event indicators at both ends are compared.  If one
+ * changed, the earliest crossing is bracketed by regula falsi (bisection whenever one end of the
+ * bracket is kept twice) on the cubic Hermite interpolant of the step, to EVENT_TIME_TOLERANCE;
+ * the states are set to the interpolant at the right end of the bracket (where the sign has
+ * changed), the event iteration runs there and integration restarts from that point.
+ *
+ * Failures (a Newton block that does not converge, a NaN): the adaptive methods retry with a
+ * quarter of the step and discard the communication step (fmi2Discard) only when the step falls
+ * below the minimum; the fixed-step methods discard at once.  A discarded step leaves the
+ * instance at the last accepted point, whose time fmi2LastSuccessfulTime reports. */
+#include <float.h>
+#include <math.h>
+#include <string.h>
+#include "runtime.h"
+
+#define EVENT_TIME_TOLERANCE 1e-12 /* relative to max(1, |t|) */
+#define MAX_STALLED_EVENTS 100     /* consecutive events without time advancing: chattering */
+
+typedef struct {
+    ModelInstance *m;
+    RuntimeData *rt;
+    size_t nx;
+    double rtol, atol;
+} Integrator;
+
+/* f(t, x): writes t and x into the model and evaluates it with frozen relations. */
+static int derivatives(Integrator *it, double t, const double *x, double *f) {
+    ModelInstance *m = it->m;
+    m->time = t;
+    for (size_t k = 0; k < it->nx; k++) m->r[MODEL.state_vrs[k]] = x[k];
+    if (evaluate_model(m) != MODEL_OK) return MODEL_ERROR;
+    for (size_t k = 0; k < it->nx; k++) f[k] = m->r[MODEL.derivative_vrs[k]];
+    return MODEL_OK;
+}
+
+/* The accepted point is the model's current one: states, derivatives and indicators. */
+static void read_start_point(Integrator *it) {
+    ModelInstance *m = it->m;
+    RuntimeData *rt = it->rt;
+    for (size_t k = 0; k < it->nx; k++) {
+        rt->x0[k] = m->r[MODEL.state_vrs[k]];
+        rt->f0[k] = m->r[MODEL.derivative_vrs[k]];
+    }
+    memcpy(rt->z0, m->z, MODEL.n_event_indicators * sizeof(double));
+    memcpy(rt->r_saved, m->r, MODEL.n_reals * sizeof(double));
+}
+
+/* max_i |err_i| / (rtol * max(|x0_i|, |x1_i|) + atol): <= 1 passes the error test */
+static double error_norm(const Integrator *it, const double *err) {
+    double result = 0;
+    for (size_t k = 0; k < it->nx; k++) {
+        double scale = it->rtol * fmax(fabs(it->rt->x0[k]), fabs(it->rt->x1[k])) + it->atol;
+        result = fmax(result, fabs(err[k]) / scale);
+    }
+    return result;
+}
+
+/* The starting step of ode23/ode23s: the derivatives change the states by about rtol^(1/3). */
+static double initial_step(const Integrator *it, double h) {
+    double rh = 0;
+    for (size_t k = 0; k < it->nx; k++)
+        rh = fmax(rh, fabs(it->rt->f0[k]) / (it->rtol * fabs(it->rt->x0[k]) + it->atol));
+    rh *= it->rtol / (0.8 * cbrt(it->rtol));
+    return (h * rh > 1) ? 1 / rh : h;
+}
+
+/* Forward differences df/dx and df/dt at the step start (x0, f0). */
+static int compute_jacobian(Integrator *it, double t) {
+    RuntimeData *rt = it->rt;
+    size_t n = it->nx;
+    for (size_t j = 0; j < n; j++) {
+        memcpy(rt->xt, rt->x0, n * sizeof(double));
+        rt->xt[j] += sqrt(DBL_EPSILON) * fmax(fabs(rt->x0[j]), 1.0);
+        double delta = rt->xt[j] - rt->x0[j];
+        if (derivatives(it, t, rt->xt, rt->ft) != MODEL_OK) return MODEL_ERROR;
+        for (size_t i = 0; i < n; i++) rt->jacobian[i * n + j] = (rt->ft[i] - rt->f0[i]) / delta;
+    }
+    double t_plus = t + sqrt(DBL_EPSILON) * fmax(fabs(t), 1.0);
+    if (derivatives(it, t_plus, rt->x0, rt->ft) != MODEL_OK) return MODEL_ERROR;
+    for (size_t i = 0; i < n; i++) rt->dfdt[i] = (rt->ft[i] - rt->f0[i]) / (t_plus - t);
+    rt->jacobian_valid = 1;
+    return MODEL_OK;
+}
+
+/* One step of ode23s from (t, x0, f0) to t1 = t + h: x1, f1 and *err (the error test ratio). */
+static int rosenbrock23(Integrator *it, double t, double h, double t1, double *err) {
+    RuntimeData *rt = it->rt;
+    size_t n = it->nx;
+    const double d = 1 / (2 + sqrt(2.0)), e32 = 6 + sqrt(2.0), hd = h * d;
+
+    for (size_t i = 0; i < n; i++)
+        for (size_t j = 0; j < n; j++) rt->w[i * n + j] = (i == j) - hd * rt->jacobian[i * n + j];
+    if (lu_factor(rt->w, n, rt->pivots) != MODEL_OK) {
+        model_log_error(it->m, "Rosenbrock23: singular iteration matrix at t = %.17g, h = %g", t,
+                        h);
+        return MODEL_ERROR;
+    }
+    for (size_t i = 0; i < n; i++) rt->k1[i] = rt->f0[i] + hd * rt->dfdt[i];
+    lu_solve(rt->w, n, rt->pivots, rt->k1);
+
+    for (size_t i = 0; i < n; i++) rt->xt[i] = rt->x0[i] + 0.5 * h * rt->k1[i];
+    if (derivatives(it, t + 0.5 * h, rt->xt, rt->ft) != MODEL_OK) return MODEL_ERROR; /* F1 */
+    for (size_t i = 0; i < n; i++) rt->k2[i] = rt->ft[i] - rt->k1[i];
+    lu_solve(rt->w, n, rt->pivots, rt->k2);
+    for (size_t i = 0; i < n; i++) {
+        rt->k2[i] += rt->k1[i];
+        rt->x1[i] = rt->x0[i] + h * rt->k2[i];
+    }
+    if (derivatives(it, t1, rt->x1, rt->f1) != MODEL_OK) return MODEL_ERROR; /* F2 */
+
+    for (size_t i = 0; i < n; i++)
+        rt->k3[i] = rt->f1[i] - e32 * (rt->k2[i] - rt->ft[i]) - 2 * (rt->k1[i] - rt->f0[i]) +
+                    hd * rt->dfdt[i];
+    lu_solve(rt->w, n, rt->pivots, rt->k3);
+    for (size_t i = 0; i < n; i++) rt->k4[i] = h / 6 * (rt->k1[i] - 2 * rt->k2[i] + rt->k3[i]);
+    *err = error_norm(it, rt->k4);
+    return MODEL_OK;
+}
+
+/* Bogacki-Shampine: the 3rd order solution and, if err != NULL, its embedded error estimate. */
+static int bogacki_shampine(Integrator *it, double t, double h, double t1, double *err) {
+    RuntimeData *rt = it->rt;
+    size_t n = it->nx;
+    for (size_t i = 0; i < n; i++) rt->xt[i] = rt->x0[i] + 0.5 * h * rt->f0[i];
+    if (derivatives(it, t + 0.5 * h, rt->xt, rt->k2) != MODEL_OK) return MODEL_ERROR;
+    for (size_t i = 0; i < n; i++) rt->xt[i] = rt->x0[i] + 0.75 * h * rt->k2[i];
+    if (derivatives(it, t + 0.75 * h, rt->xt, rt->k3) != MODEL_OK) return MODEL_ERROR;
+    for (size_t i = 0; i < n; i++)
+        rt->x1[i] =
+            rt->x0[i] + h * (2.0 / 9 * rt->f0[i] + 1.0 / 3 * rt->k2[i] + 4.0 / 9 * rt->k3[i]);
+    if (derivatives(it, t1, rt->x1, rt->f1) != MODEL_OK) return MODEL_ERROR;
+    if (err) {
+        for (size_t i = 0; i < n; i++)
+            rt->k4[i] = h * (-5.0 / 72 * rt->f0[i] + 1.0 / 12 * rt->k2[i] + 1.0 / 9 * rt->k3[i] -
+                             1.0 / 8 * rt->f1[i]);
+        *err = error_norm(it, rt->k4);
+    }
+    return MODEL_OK;
+}
+
+static int runge_kutta4(Integrator *it, double t, double h, double t1) {
+    RuntimeData *rt = it->rt;
+    size_t n = it->nx;
+    for (size_t i = 0; i < n; i++) rt->xt[i] = rt->x0[i] + 0.5 * h * rt->f0[i];
+    if (derivatives(it, t + 0.5 * h, rt->xt, rt->k2) != MODEL_OK) return MODEL_ERROR;
+    for (size_t i = 0; i < n; i++) rt->xt[i] = rt->x0[i] + 0.5 * h * rt->k2[i];
+    if (derivatives(it, t + 0.5 * h, rt->xt, rt->k3) != MODEL_OK) return MODEL_ERROR;
+    for (size_t i = 0; i < n; i++) rt->xt[i] = rt->x0[i] + h * rt->k3[i];
+    if (derivatives(it, t1, rt->xt, rt->k4) != MODEL_OK) return MODEL_ERROR;
+    for (size_t i = 0; i < n; i++)
+        rt->x1[i] = rt->x0[i] + h / 6 * (rt->f0[i] + 2 * rt->k2[i] + 2 * rt->k3[i] + rt->k4[i]);
+    return derivatives(it, t1, rt->x1, rt->f1);
+}
+
+/* The cubic Hermite interpolant of the step [t0, t1] (from x0, f0, x1, f1) at t, into xt. */
+static void interpolate(Integrator *it, double t0, double t1, double t) {
+    RuntimeData *rt = it->rt;
+    double h = t1 - t0, s = (t - t0) / h;
+    double h00 = (1 + 2 * s) * (1 - s) * (1 - s), h10 = s * (1 - s) * (1 - s);
+    double h01 = s * s * (3 - 2 * s), h11 = s * s * (s - 1);
+    for (size_t i = 0; i < it->nx; i++)
+        rt->xt[i] = h00 * rt->x0[i] + h10 * h * rt->f0[i] + h01 * rt->x1[i] + h11 * h * rt->f1[i];
+}
+
+static int crossed(double a, double b) { return (a > 0) != (b > 0); }
+
+static int any_crossed(const double *za, const double *zb) {
+    for (size_t k = 0; k < MODEL.n_event_indicators; k++)
+        if (crossed(za[k], zb[k])) return 1;
+    return 0;
+}
+
+/* Brackets the earliest sign change of the indicators in [t0, t1] (z0 at t0, z1 at t1) to
+ * [ta, tb] with tb - ta <= tolerance; returns tb in *t_event and the states there in xt.
+ * z0 and z1 are overwritten with the indicators at the bracket ends. */
+static int locate_event(Integrator *it, double t0, double t1, double *t_event) {
+    RuntimeData *rt = it->rt;
+    ModelInstance *m = it->m;
+    const size_t nz = MODEL.n_event_indicators;
+    double *za = rt->z0, *zb = rt->z1;
+    double ta = t0, tb = t1;
+    double tolerance = fmax(EVENT_TIME_TOLERANCE * fmax(1.0, fabs(t1)), 4 * DBL_EPSILON * fabs(t1));
+    int last_side = 0, repeats = 0;
+
+    while (tb - ta > tolerance) {
+        double tm = tb;
+        if (repeats >= 2) {
+            tm = 0.5 * (ta + tb);
+        } else {
+            for (size_t k = 0; k < nz; k++) /* earliest secant root */
+                if (crossed(za[k], zb[k])) tm = fmin(tm, ta + (tb - ta) * za[k] / (za[k] - zb[k]));
+        }
+        tm = fmin(fmax(tm, ta + 0.5 * tolerance), tb - 0.5 * tolerance);
+
+        interpolate(it, t0, t1, tm);
+        if (derivatives(it, tm, rt->xt, rt->ft) != MODEL_OK) return MODEL_ERROR;
+        int side = any_crossed(za, m->z) ? 1 : -1;
+        if (side > 0) {
+            tb = tm;
+            memcpy(zb, m->z, nz * sizeof(double));
+        } else {
+            ta = tm;
+            memcpy(za, m->z, nz * sizeof(double));
+        }
+        repeats = (side == last_side) ? repeats + 1 : 1;
+        last_side = side;
+    }
+    *t_event = tb;
+    interpolate(it, t0, t1, tb);
+    return MODEL_OK;
+}
+
+/* Leaves the instance at the last accepted point and reports why the step was discarded. */
+static fmi2Status discard(Integrator *it, double t, const char *reason) {
+    ModelInstance *m = it->m;
+    memcpy(m->r, it->rt->r_saved, MODEL.n_reals * sizeof(double));
+    m->time = t;
+    m->needs_evaluation = 1; /* indicators and conditions are re-evaluated on demand */
+    flush_quiet_message(m, fmi2Discard);
+    log_message(m, fmi2Discard, "logStatusError", "fmi2DoStep: step discarded at t = %.17g: %s",
+                t, reason);
+    return fmi2Discard;
+}
+
+fmi2Status do_step(ModelInstance *m, double t_start, double t_end) {
+    RuntimeData *rt = RUNTIME(m);
+    const int method = m->i[MODEL.solver_method_vr];
+    const double solver_step = m->r[MODEL.solver_step_vr];
+    if (method < SOLVER_ROSENBROCK23 || method > SOLVER_RK4_FIXED) {
+        model_log_error(m, "solver.method = %d is not one of 1 (Rosenbrock23), 2 (adaptive "
+                        "Bogacki-Shampine), 3 (fixed-step Bogacki-Shampine), 4 (fixed-step RK4)",
+                        method);
+        return fmi2Error;
+    }
+    const int fixed_step = method >= SOLVER_BS3_FIXED;
+    Integrator it = {m, rt, MODEL.n_states, m->tolerance, m->tolerance};
+    const double h_max = solver_step > 0 ? solver_step : INFINITY;
+
+    /* fixed-step grid: n_steps equal steps, the next grid point has index k */
+    double n_steps = 1, k = 1;
+    if (fixed_step && solver_step > 0)
+        n_steps = fmax(1.0, ceil((t_end - t_start) / solver_step - 1e-9));
+
+    m->mode = MODE_CONTINUOUS;
+    double t = t_start;
+    int stalled_events = 0;
+    read_start_point(&it);
+
+    while (t < t_end) {
+        const double h_min = 16 * DBL_EPSILON * fmax(fabs(t), 1.0);
+        double h, target;
+        if (fixed_step) {
+            target = (k >= n_steps) ? t_end : t_start + k * (t_end - t_start) / n_steps;
+            h = target - t;
+        } else {
+            if (rt->h <= 0) rt->h = fmax(h_min, initial_step(&it, fmin(h_max, t_end - t_start)));
+            h = fmin(rt->h, h_max);
+            /* no sliver of a step before t_end */
+            if (1.1 * h >= t_end - t && t_end - t <= h_max) h = t_end - t;
+            target = (h == t_end - t) ? t_end : t + h;
+        }
+
+        /* try the step; model errors are expected now, and retried */
+        double err = 0;
+        int status, fresh_jacobian = 0;
+        rt->quiet = 1;
+        rt->message[0] = '\0';
+        switch (method) {
+        case SOLVER_ROSENBROCK23:
+            status = MODEL_OK;
+            if (!rt->jacobian_valid) {
+                status = compute_jacobian(&it, t);
+                fresh_jacobian = 1;
+            }
+            if (status == MODEL_OK) status = rosenbrock23(&it, t, h, target, &err);
+            break;
+        case SOLVER_BS32_ADAPTIVE: status = bogacki_shampine(&it, t, h, target, &err); break;
+        case SOLVER_BS3_FIXED: status = bogacki_shampine(&it, t, h, target, NULL); break;
+        default: status = runge_kutta4(&it, t, h, target); break;
+        }
+
+        if (status != MODEL_OK || err > 1) {
+            rt->quiet = 0;
+            if (fixed_step) return discard(&it, t, "the model cannot be evaluated");
+            memcpy(m->r, rt->r_saved, MODEL.n_reals * sizeof(double));
+            if (status != MODEL_OK) {
+                rt->h = 0.25 * h;
+                rt->jacobian_valid = 0;
+            } else if (method == SOLVER_ROSENBROCK23 && !fresh_jacobian) {
+                rt->jacobian_valid = 0; /* retry with a new Jacobian first */
+            } else {
+                rt->h = h * fmax(0.2, 0.8 / cbrt(err));
+            }
+            if (rt->h < h_min)
+                return discard(&it, t, status != MODEL_OK
+                                           ? "the model cannot be evaluated even with the "
+                                             "smallest step"
+                                           : "the error test fails even with the smallest step");
+            continue;
+        }
+        if (!fixed_step) { /* a step cut short by t_end does not shrink the next one */
+            double grown = h * (err > 0 ? fmin(5.0, 0.8 / cbrt(err)) : 5.0);
+            rt->h = (target == t_end) ? fmax(grown, rt->h) : grown;
+        }
+
+        memcpy(rt->z1, m->z, MODEL.n_event_indicators * sizeof(double));
+        if (!any_crossed(rt->z0, rt->z1)) {
+            rt->quiet = 0;
+            t = target;
+            k += fixed_step;
+            stalled_events = 0;
+            read_start_point(&it);
+            continue;
+        }
+
+        double t_event;
+        int located = locate_event(&it, t, target, &t_event);
+        rt->quiet = 0;
+        if (located != MODEL_OK) return discard(&it, t, "the model cannot be evaluated");
+        for (size_t i = 0; i < it.nx; i++) m->r[MODEL.state_vrs[i]] = rt->xt[i];
+        m->time = t_event;
+        log_info(m, "fmi2DoStep: state event at t = %.17g", t_event);
+        if (event_iteration(m) != MODEL_OK) return fmi2Error;
+
+        stalled_events = (t_event - t <= 1e3 * EVENT_TIME_TOLERANCE * fmax(1.0, fabs(t)))
+                             ? stalled_events + 1 : 0;
+        if (stalled_events > MAX_STALLED_EVENTS) {
+            model_log_error(m, "%d events without time advancing at t = %.17g (chattering)",
+                            MAX_STALLED_EVENTS, t_event);
+            return fmi2Error;
+        }
+        rt->jacobian_valid = 0; /* the dynamics may have changed */
+        rt->h = 0;
+        if (t_event >= target) k += fixed_step;
+        t = t_event;
+        read_start_point(&it);
+    }
+    m->time = t_end;
+    return fmi2OK;
+}

@@ -1,0 +1,108 @@
+/* runtime.h - declarations shared by the files of the FMI 2.0 runtime (not seen by model.c).
+ *
+ * The runtime keeps its private data in the struct RuntimeData that ModelInstance.solver points
+ * to: the integrator workspace and the little bookkeeping model.h need not expose.
+ *
+ * Memory of an instance (all from the importer's allocateMemory, sizes fixed at instantiation):
+ *   persistent block - everything an FMU state must capture: r, pre_r, z, the Rosenbrock
+ *                      Jacobian and df/dt (doubles), then i, pre_i, b, pre_b, rel, cond, pre_cond;
+ *   scratch block    - recomputed before use: Newton workspace, integrator stages, W = I - h*d*J.
+ * An FMU state is a header with the scalars of the instance followed by a copy of the persistent
+ * block, so fmi2Get/SetFMUstate and (de)serialisation are plain copies. */
+#ifndef FMU_RUNTIME_H
+#define FMU_RUNTIME_H
+
+#include <stdarg.h>
+#include "fmi2Functions.h" /* first, so the fmi2 functions keep their default visibility */
+
+/* Everything else is internal to the shared object: several FMUs built from this runtime can be
+ * loaded into one process without their MODEL, rel_gt, ... binding to each other.  The linker
+ * keeps the most restrictive visibility, so this also hides the definitions in model.c. */
+#if defined(__GNUC__) && !defined(_WIN32)
+#pragma GCC visibility push(hidden)
+#endif
+
+#include "model.h"
+
+/* FMI 2.0 states (bit masks, so the allowed states of a function are one int). */
+enum {
+    STATE_INSTANTIATED = 1 << 0,
+    STATE_INITIALIZATION_MODE = 1 << 1,
+    STATE_EVENT_MODE = 1 << 2,
+    STATE_CONTINUOUS_TIME_MODE = 1 << 3,
+    STATE_STEP_COMPLETE = 1 << 4,
+    STATE_STEP_FAILED = 1 << 5,
+    STATE_TERMINATED = 1 << 6,
+    STATE_ERROR = 1 << 7
+};
+
+#define DEFAULT_TOLERANCE 1e-6
+
+typedef struct {
+    /* --- saved in FMU states (see fmi2_api.c) --- */
+    double h;                    /* next step size of the adaptive integrators; 0: estimate one */
+    int jacobian_valid;          /* jacobian and dfdt may be reused by Rosenbrock23 */
+    int parameters_changed;      /* a tunable parameter was set: calculate_parameters first */
+    int states_changed;          /* a when-clause reinitialised a state in this event (ME) */
+
+    /* --- persistent block --- */
+    void *persistent;
+    size_t persistent_size;
+    double *jacobian;            /* n_states x n_states, row major, df/dx at the step start */
+    double *dfdt;                /* n_states, df/dt at the step start */
+
+    /* --- scratch block --- */
+    void *scratch;
+    double *x0, *f0, *x1, *f1;   /* states and derivatives at the step start and end */
+    double *xt, *ft;             /* a trial point and its derivatives */
+    double *k1, *k2, *k3, *k4;   /* Runge-Kutta / Rosenbrock stages */
+    double *w;                   /* n_states x n_states, LU factors of I - h*d*J */
+    double *z0, *z1;             /* event indicators at the step start and end */
+    double *r_saved;             /* all Reals at the step start, restored after a failed try */
+    int *pivots;                 /* row permutation of w */
+    int *newton_pivots;          /* row permutation of the Newton Jacobian (in newton_work) */
+    fmi2ValueReference *checked; /* Reals that must stay finite: states, derivatives, outputs */
+    size_t n_checked;
+
+    /* While the integrator tries a step, model errors are expected (it retries with a smaller
+     * step): they are kept here instead of being logged, and logged only if the step fails. */
+    int quiet;
+    char message[1024];
+} RuntimeData;
+
+#define RUNTIME(m) ((RuntimeData *)(m)->solver)
+
+/* logging.c */
+void log_message(ModelInstance *m, fmi2Status status, const char *category, const char *format,
+                 ...);
+#define log_info(m, ...) \
+    do { if ((m)->logging_on) log_message((m), fmi2OK, "logInfo", __VA_ARGS__); } while (0)
+/* Logs (with this status) the model error kept while the integrator was quiet, if any. */
+void flush_quiet_message(ModelInstance *m, fmi2Status status);
+
+/* lu.c: dense LU factorisation with partial pivoting, in place, row major.  lu_factor returns
+ * MODEL_ERROR if a pivot is zero or not finite. */
+int lu_factor(double *a, size_t n, int *pivots);
+void lu_solve(const double *lu, size_t n, const int *pivots, double *b);
+
+/* events.c */
+/* evaluate() at the current time, states and mode (calculate_parameters first if a tunable
+ * parameter changed); then checks that states, derivatives and outputs are finite. */
+int evaluate_model(ModelInstance *m);
+/* The initialisation problem at m->time: calculate_parameters and initialize() in MODE_EVENT. */
+int initialize_model(ModelInstance *m);
+/* One event iteration (evaluate in MODE_EVENT, fire the when-clauses, then pre := current for
+ * the discrete variables and conditions); *changed is set if a discrete variable or a state
+ * (reinit) changed, *states_changed if a state did. */
+int event_iteration_step(ModelInstance *m, int *changed, int *states_changed);
+/* Event iterations until no discrete variable changes (at most MAX_EVENT_ITERATIONS). */
+int event_iteration(ModelInstance *m);
+
+/* cosimulation.c */
+fmi2Status do_step(ModelInstance *m, double t_start, double t_end);
+
+#if defined(__GNUC__) && !defined(_WIN32)
+#pragma GCC visibility pop
+#endif
+
+#endif /* FMU_RUNTIME_H */

@@ -1,0 +1,127 @@
+"""The exporter against closed-form solutions, in Co-Simulation (every integrator) and in
+Model Exchange (fmpy's CVode), and against rumoca's own simulator."""
+import math
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+CS_SOLVERS = {1: "Rosenbrock 2(3)", 2: "Bogacki-Shampine 3(2)", 3: "fixed Bogacki-Shampine",
+              4: "fixed RK4"}
+
+
+def simulate(fmu, interface, stop, *, step=0.01, solver=None, start_values=None, **kwargs):
+    """Result of fmpy's simulate_fmu in CS (with our integrator `solver`) or ME (CVode)."""
+    values = dict(start_values or {})
+    if interface == "CS" and solver is not None:
+        values["solver.method"] = solver
+    return simulate_fmu(fmu, fmi_type="CoSimulation" if interface == "CS" else "ModelExchange",
+                        stop_time=stop, output_interval=step, start_values=values,
+                        relative_tolerance=1e-8, **kwargs)
+
+
+# (interface, solver) pairs every closed-form test runs under
+RUNS = [("CS", s) for s in CS_SOLVERS] + [("ME", None)]
+RUN_IDS = [f"CS-{CS_SOLVERS[s]}" for s in CS_SOLVERS] + ["ME-CVode"]
+
+
+@pytest.mark.parametrize("interface,solver", RUNS, ids=RUN_IDS)
+def test_exponential_decay(test_fmu, interface, solver):
+    r = simulate(test_fmu("Decay"), interface, 2.0, solver=solver, output=["x", "y", "twice_k"])
+    exact = 3.0 * np.exp(-2.0 * r["time"])
+    # Fixed-step BS3 at h = 0.01 has a global error ~ (k h)^3 x0 / 24 per unit time: < 1e-5.
+    assert np.max(np.abs(r["x"] - exact)) < 1e-5
+    assert np.array_equal(r["y"], r["x"])
+    assert np.all(r["twice_k"] == 4.0)
+
+
+@pytest.mark.parametrize("interface", ["CS", "ME"])
+def test_changed_parameter_changes_dependent_parameter_and_solution(test_fmu, interface):
+    r = simulate(test_fmu("Decay"), interface, 1.0, start_values={"k": 0.5},
+                 output=["x", "twice_k"])
+    assert np.all(r["twice_k"] == 1.0)
+    assert abs(r["x"][-1] - 3.0 * math.exp(-0.5)) < 1e-5
+
+
+@pytest.mark.parametrize("interface,solver", RUNS, ids=RUN_IDS)
+def test_mass_spring_damper_from_connectors(test_fmu, interface, solver):
+    r = simulate(test_fmu("MassSpringDamper"), interface, 10.0, solver=solver,
+                 output=["position", "mass.v"])
+    t = r["time"]
+    zeta, w0 = 0.4 / (2 * math.sqrt(4.0 * 1.0)), 2.0   # d / (2 sqrt(c m)), sqrt(c / m)
+    wd = w0 * math.sqrt(1 - zeta ** 2)
+    exact = np.exp(-zeta * w0 * t) * (np.cos(wd * t) + zeta * w0 / wd * np.sin(wd * t))
+    # BS3 at h = 0.01 on an oscillator with w0 h = 0.02 over 3 periods: error ~ 1e-5.
+    assert np.max(np.abs(r["position"] - exact)) < 5e-5
+    # Energy decays monotonically: the damper only dissipates.
+    energy = 0.5 * r["mass.v"] ** 2 + 0.5 * 4.0 * r["position"] ** 2
+    assert np.all(np.diff(energy) <= 1e-9)
+
+
+@pytest.mark.parametrize("interface,solver", RUNS, ids=RUN_IDS)
+def test_linear_algebraic_loop(test_fmu, interface, solver):
+    r = simulate(test_fmu("LinearLoop"), interface, 5.0, solver=solver, output=["v", "a", "Fz"])
+    m, g, F, mu, h = 2000.0, 9.81, 4000.0, 0.05, 0.2
+    a = (F - mu * m * g) / (m * (1 + mu * h))
+    assert np.allclose(r["a"], a, rtol=1e-12)
+    assert np.allclose(r["Fz"], m * g + h * m * a, rtol=1e-12)
+    assert np.allclose(r["v"], a * r["time"], rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("interface,solver", RUNS, ids=RUN_IDS)
+def test_nonlinear_algebraic_loop(test_fmu, interface, solver):
+    r = simulate(test_fmu("NonlinearLoop"), interface, 2.0, solver=solver, output=["p", "q", "x"])
+    t = r["time"]
+    assert np.allclose(r["p"], 1 + t, rtol=0, atol=1e-9)
+    assert np.allclose(r["q"], 2 + t, rtol=0, atol=1e-9)
+    assert np.allclose(r["x"], t + t ** 2 / 2, rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("interface", ["CS", "ME"])
+@pytest.mark.parametrize("row,expected", [
+    (1, lambda t: np.interp(t, [0, 1, 2, 3], [0, 10, 5, 5])),
+    (2, lambda t: np.interp(t, [0, 1, 2, 3], [1, 2, 3, 4]))])
+def test_table_function_and_row_of_parameter_table(test_fmu, interface, row, expected):
+    r = simulate(test_fmu("Table"), interface, 4.0, step=0.05, start_values={"row": row},
+                 output=["y"])
+    assert np.allclose(r["y"], expected(r["time"]), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("interface,solver", RUNS, ids=RUN_IDS)
+def test_when_counter_events_at_known_times(test_fmu, interface, solver):
+    # Communication step 0.1: the events at 0.35, 0.7, 1.05, ... fall inside steps.
+    r = simulate(test_fmu("Counter"), interface, 2.0, step=0.1, solver=solver,
+                 output=["count", "last_event", "next"])
+    # Model Exchange results hold the left limit at an event too (a repeated time): drop it.
+    r = r[np.append(np.diff(r["time"]) > 0, True)]
+    t = r["time"]
+    assert np.array_equal(r["count"], np.floor(t / 0.35 + 1e-9).astype(int))
+    k = r["count"]
+    fired = k > 0
+    # The event is located where x (= t) crosses pre(next): within 1e-8 s.
+    assert np.max(np.abs(r["last_event"][fired] - 0.35 * k[fired])) < 1e-8
+    assert np.allclose(r["next"], 0.35 * (k + 1), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("interface", ["CS", "ME"])
+def test_input_drives_first_order_lag(test_fmu, interface):
+    signal = np.array([(0.0, 2.0), (10.0, 2.0)], dtype=[("time", float), ("u", float)])
+    r = simulate(test_fmu("Driven"), interface, 2.0, input=signal, output=["y"])
+    assert np.max(np.abs(r["y"] - 2.0 * (1 - np.exp(-r["time"] / 0.5)))) < 1e-5
+
+
+@pytest.mark.parametrize("model,outputs,stop", [
+    ("Decay", ["x"], 2.0), ("MassSpringDamper", ["position"], 5.0),
+    ("LinearLoop", ["v", "a"], 2.0), ("NonlinearLoop", ["p", "q", "x"], 1.0)])
+def test_agrees_with_rumoca_simulator(test_fmu, model, outputs, stop):
+    """An independent simulator of the same Modelica source gives the same trajectory."""
+    import rumoca
+    from conftest import TEST_MODELS
+    ours = simulate(test_fmu(model), "CS", stop, solver=1, output=outputs)
+    theirs = rumoca.Session().load(TEST_MODELS, model="ExporterTests." + model).simulate(
+        stop, dt=0.01)
+    data = theirs.to_dict()["data"]
+    for name in outputs:
+        reference = np.interp(ours["time"], np.asarray(theirs.time), np.asarray(data[name]))
+        scale = max(1.0, np.max(np.abs(reference)))
+        assert np.max(np.abs(ours[name] - reference)) < 1e-4 * scale, name

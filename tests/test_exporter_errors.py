@@ -1,0 +1,117 @@
+"""Bad input: the exporter names the cause and the place; a generated FMU reports run-time
+faults through the logger and returns an error instead of crashing."""
+import os
+import subprocess
+import sys
+
+import pytest
+from fmpy import simulate_fmu
+
+from conftest import ROOT, TEST_MODELS
+from fmus.build import build_fmu, translate
+from fmus.errors import ModelError
+
+
+def line_of(text):
+    """1-based line of the first line of ExporterTests.mo containing text."""
+    with open(TEST_MODELS) as f:
+        for number, line in enumerate(f, start=1):
+            if text in line:
+                return number
+    raise AssertionError(text)
+
+
+def export_error(model, path=TEST_MODELS):
+    with pytest.raises(ModelError) as info:
+        translate(path, model)
+    return str(info.value)
+
+
+def test_constraint_between_states_is_reported_as_index_above_one():
+    message = export_error("ExporterTests.RigidInertias")
+    assert "structurally singular" in message
+    assert f"ExporterTests.mo:{line_of('    w1 = w2;')}: w1 = w2" in message
+    assert "states w1, w2" in message and "index > 1" in message
+
+
+def test_unbalanced_model_names_the_undetermined_unknown():
+    message = export_error("ExporterTests.Unbalanced")
+    assert "not balanced: 1 equations for 2 unknowns" in message
+    assert "der(x)" in message or " y" in message
+
+
+def test_over_determined_model_names_the_extra_equation(tmp_path):
+    source = tmp_path / "Over.mo"
+    source.write_text("model Over\n  Real x(start = 0, fixed = true);\n  Real y;\nequation\n"
+                      "  der(x) = y;\n  y = 1;\n  y = x;\nend Over;\n")
+    message = export_error("Over", str(source))
+    assert "not balanced: 3 equations for 2 unknowns" in message
+    assert f"{source}:7: y = x" in message or f"{source}:6: y = 1" in message
+
+
+def test_unsupported_construct_names_file_and_line():
+    message = export_error("ExporterTests.AlgorithmSection")
+    assert f"ExporterTests.mo:{line_of('    y := time;')}" in message
+    assert "unsupported construct: algorithms" in message
+
+
+def test_unsupported_function_output_is_named(tmp_path):
+    source = tmp_path / "Two.mo"
+    source.write_text("package Two\n  function f\n    input Real x;\n    output Real a;\n"
+                      "    output Real b;\n  algorithm\n    a := x;\n    b := x;\n  end f;\n"
+                      "  model M\n    Real y;\n    Real z;\n  equation\n    (y, z) = f(time);\n"
+                      "  end M;\nend Two;\n")
+    message = export_error("Two.M", str(source))
+    assert "function" in message and "outputs" in message
+
+
+def test_syntax_error_points_at_the_source(tmp_path):
+    source = tmp_path / "Broken.mo"
+    source.write_text("model Broken\n  Real x;\nequation\n  der(x) = -x +;\nend Broken;\n")
+    message = export_error("Broken", str(source))
+    assert "Broken.mo" in message and ":4" in message
+
+
+def test_missing_file_and_unknown_model_are_named(tmp_path):
+    assert "no-such.mo: no such file" in export_error("M", str(tmp_path / "no-such.mo"))
+    assert "ExporterTests.NoSuchModel" in export_error("ExporterTests.NoSuchModel")
+
+
+def test_command_line_reports_error_and_writes_nothing(tmp_path):
+    out = tmp_path / "x.fmu"
+    result = subprocess.run([sys.executable, "-m", "fmus", "build", TEST_MODELS,
+                             "ExporterTests.RigidInertias", "-o", str(out)],
+                            cwd=ROOT, capture_output=True, text=True)
+    assert result.returncode == 1
+    assert result.stderr.startswith("error: ") and "index > 1" in result.stderr
+    assert not out.exists() and not list(tmp_path.iterdir())
+
+
+def test_command_line_help():
+    result = subprocess.run([sys.executable, "-m", "fmus", "build", "--help"], cwd=ROOT,
+                            capture_output=True, text=True)
+    assert result.returncode == 0 and "package directory" in result.stdout
+
+
+def run_with_log(fmu, interface, start_values):
+    messages = []
+
+    def logger(component, instance, status, category, message):
+        messages.append(message.decode() if isinstance(message, bytes) else message)
+    with pytest.raises(Exception):
+        simulate_fmu(fmu, fmi_type=interface, stop_time=1.0, output_interval=0.01,
+                     start_values=start_values, logger=logger)
+    return "\n".join(messages)
+
+
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_nan_derivative_is_an_error_naming_the_variable(test_fmu, interface):
+    log = run_with_log(test_fmu("Faults"), interface, {"fault": 1})
+    assert "der(x)" in log
+    assert "t=0.5" in log or "t = 0.5" in log
+
+
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_newton_failure_is_an_error_naming_the_unknown(test_fmu, interface):
+    log = run_with_log(test_fmu("Faults"), interface, {"fault": 2})
+    assert "z" in log and "block" in log

@@ -1,0 +1,113 @@
+"""The FMUs are standard: fmpy's validation passes, an independent importer (libcosim) gives the
+same result as fmpy, and an FMU rebuilt from its own sources/ gives the same result."""
+import glob
+import os
+import shutil
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+from conftest import FMU_DIR
+
+TEST_MODELS = ["Decay", "MassSpringDamper", "LinearLoop", "NonlinearLoop", "Table", "Counter",
+               "Driven"]
+PROJECT_FMUS = sorted(glob.glob(os.path.join(FMU_DIR, "*.fmu")))
+
+
+def project_fmu_ids():
+    return [os.path.basename(p) for p in PROJECT_FMUS]
+
+
+@pytest.mark.parametrize("model", TEST_MODELS)
+def test_test_models_pass_fmpy_validation(test_fmu, model):
+    assert validate_fmu(test_fmu(model)) == []
+
+
+@pytest.mark.skipif(not PROJECT_FMUS, reason="run `make fmus` first")
+@pytest.mark.parametrize("fmu", PROJECT_FMUS, ids=project_fmu_ids())
+def test_project_fmus_pass_fmpy_validation(fmu):
+    assert validate_fmu(fmu) == []
+
+
+def run_libcosim(fmu, outputs, step, stop, start_values=None):
+    """Trajectories of `outputs` from libcosim at a fixed step: {name: array}, with 'time'."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimSlave import CosimLocalSlave
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+
+    log_output_level(CosimLogLevel.WARNING)
+
+    description = read_model_description(fmu)
+    vrs = {v.name: v.valueReference for v in description.modelVariables}
+    execution = CosimExecution.from_step_size(step_size=int(round(step * 1e9)))
+    index = execution.add_local_slave(CosimLocalSlave(fmu_path=fmu, instance_name="model"))
+    for name, value in (start_values or {}).items():
+        execution.real_initial_value(index, vrs[name], value)
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    values = {name: [] for name in outputs}
+    steps = int(round(stop / step))
+    for _ in range(steps):
+        execution.step(1)
+        for name in outputs:
+            values[name].append(observer.last_real_values(index, [vrs[name]])[0])
+    result = {name: np.array(v) for name, v in values.items()}
+    result["time"] = np.arange(1, steps + 1) * step
+    return result
+
+
+@pytest.mark.parametrize("model,outputs,start_values", [
+    ("Decay", ["x"], {}), ("MassSpringDamper", ["position"], {}),
+    ("NonlinearLoop", ["p", "x"], {}),
+    # events off the communication grid, where both importers must see them in the same step
+    ("Counter", ["last_event"], {"period": 0.333, "next": 0.333})])
+def test_libcosim_gives_the_same_result_as_fmpy(test_fmu, model, outputs, start_values):
+    fmu = test_fmu(model)
+    theirs = run_libcosim(fmu, outputs, 0.01, 1.0, start_values)
+    ours = simulate_fmu(fmu, stop_time=1.0, output_interval=0.01, output=outputs,
+                        start_values=start_values)
+    for name in outputs:
+        reference = np.interp(theirs["time"], ours["time"], ours[name])
+        assert np.allclose(theirs[name], reference, rtol=1e-9, atol=1e-12), name
+
+
+@pytest.mark.parametrize("model", ["Decay", "Counter", "NonlinearLoop"])
+def test_fmu_rebuilt_from_its_sources_gives_the_same_result(test_fmu, model, tmp_path):
+    from fmpy.build import build_platform_binary
+
+    original = test_fmu(model)
+    unzipped = tmp_path / "unzipped"
+    with zipfile.ZipFile(original) as z:
+        z.extractall(unzipped)
+    shutil.rmtree(unzipped / "binaries")
+    # fmpy drives cmake; the pinned cmake package lives next to this interpreter.
+    os.environ["PATH"] = os.path.dirname(sys.executable) + os.pathsep + os.environ["PATH"]
+    build_platform_binary(unzipped)
+    assert glob.glob(str(unzipped / "binaries" / "*" / "*"))
+    rebuilt = str(tmp_path / f"{model}.fmu")
+    with zipfile.ZipFile(rebuilt, "w") as z:
+        for path in unzipped.rglob("*"):
+            if path.is_file():
+                z.write(path, path.relative_to(unzipped).as_posix())
+    outputs = [v.name for v in read_model_description(original).modelVariables
+               if v.causality in ("output", "local") and v.type == "Real"][:4]
+    a = simulate_fmu(original, stop_time=1.0, output_interval=0.05, output=outputs)
+    b = simulate_fmu(rebuilt, stop_time=1.0, output_interval=0.05, output=outputs)
+    for name in outputs:
+        assert np.allclose(a[name], b[name], rtol=1e-12, atol=1e-14), name
+
+
+def test_sources_are_complete(test_fmu):
+    with zipfile.ZipFile(test_fmu("Decay")) as z:
+        names = set(z.namelist())
+    description = read_model_description(test_fmu("Decay"))
+    listed = description.buildConfigurations[0].sourceFileSets[0].sourceFiles
+    assert "model.c" in listed and len(listed) > 1
+    for f in listed:
+        assert f"sources/{f}" in names
+    assert {"sources/model.h", "sources/fmi2Functions.h"} <= names
