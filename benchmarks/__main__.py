@@ -40,7 +40,7 @@ def timing_driver(work: str) -> str:
 def time_fmu(exe: str, fmu: str, work: str) -> tuple:
     """(ns per derivative evaluation, us per doStep at 10 ms)."""
     description = read_model_description(fmu)
-    unzipped = os.path.join(work, os.path.basename(fmu))
+    unzipped = os.path.join(work, os.path.basename(fmu) + ".unzipped")
     with zipfile.ZipFile(fmu) as z:
         z.extractall(unzipped)
     n_states = len(description.derivatives)
@@ -73,7 +73,8 @@ def main() -> int:
             if error:
                 print(f"{stem:<12} {build:9.2f}   timing failed: {error[0]}")
                 continue
-            print(f"{stem:<12} {build:9.2f} {ns / 1000:17.3f} {us:18.2f}")
+            evaluation = "no states" if ns != ns else f"{ns / 1000:.3f}"
+            print(f"{stem:<12} {build:9.2f} {evaluation:>17} {us:18.2f}")
     return 0
 
 

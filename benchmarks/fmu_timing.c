@@ -62,21 +62,25 @@ int main(int argc, char **argv) {
     while (info.newDiscreteStatesNeeded) if (NewDiscreteStates(c, &info) > fmi2Warning) return 1;
     if (EnterContinuousTimeMode(c) > fmi2Warning) return 1;
     double x[256], dx[256];
-    if (n == 0 || n > 256 || GetContinuousStates(c, x, n) > fmi2Warning) return 1;
-    double start = now();
-    for (long k = 0; k < evaluations; k++) {
-        x[0] += (k & 1) ? 1e-9 : -1e-9;
-        if (SetTime(c, 1e-9 * (double)k) > fmi2Warning || SetContinuousStates(c, x, n) > fmi2Warning ||
-            GetDerivatives(c, dx, n) > fmi2Warning) return 1;
+    if (n > 256 || GetContinuousStates(c, x, n) > fmi2Warning) return 1;
+    if (n == 0) {
+        printf("derivatives nan\n");  /* no states: nothing to time */
+    } else {
+        double start = now();
+        for (long k = 0; k < evaluations; k++) {
+            x[0] += (k & 1) ? 1e-9 : -1e-9;
+            if (SetTime(c, 1e-9 * (double)k) > fmi2Warning || SetContinuousStates(c, x, n) > fmi2Warning ||
+                GetDerivatives(c, dx, n) > fmi2Warning) return 1;
+        }
+        printf("derivatives %.1f\n", 1e9 * (now() - start) / (double)evaluations);
     }
-    printf("derivatives %.1f\n", 1e9 * (now() - start) / (double)evaluations);
     Terminate(c);
     FreeInstance(c);
 
     c = Instantiate("cs", fmi2CoSimulation, argv[3], uri, &callbacks, fmi2False, fmi2False);
     if (!c || SetupExperiment(c, fmi2False, 0, 0, fmi2False, 0) > fmi2Warning ||
         EnterInitializationMode(c) > fmi2Warning || ExitInitializationMode(c) > fmi2Warning) return 1;
-    start = now();
+    double start = now();
     for (long k = 0; k < steps; k++)
         if (DoStep(c, (double)k * h, h, fmi2True) > fmi2Warning) return 1;
     printf("dostep %.2f\n", 1e6 * (now() - start) / (double)steps);
