@@ -51,3 +51,8 @@ def write_json(path: str, data) -> None:
     with atomic_write(path) as f:
         json.dump(data, f, indent=2, sort_keys=False)
         f.write("\n")
+
+
+def write_text(path: str, text: str) -> None:
+    with atomic_write(path) as f:
+        f.write(text)

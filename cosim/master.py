@@ -1,0 +1,382 @@
+"""The co-simulation master: FMUs as Co-Simulation slaves, stepped at a fixed macro step.
+
+`System` (systems.toml) says which FMUs, how they are connected, where the controller reads
+and writes.  `CoSimulation(system, ...)` loads and connects them with fmpy; `run(scenario)`
+initialises them with a consistent exchange, steps them (Gauss-Seidel or Jacobi) with the
+speed controller in the loop once per macro step, and returns the recorded signals.  The FMUs
+are terminated and freed however the run ends.
+
+The hot path calls the FMI functions directly through preallocated ctypes buffers: one
+fmi2SetReal, fmi2DoStep and fmi2GetReal per FMU and macro step.
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+import shutil
+import tempfile
+import time as clock
+import tomllib
+from dataclasses import dataclass, field
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi1 import FMICallException, calloc, free
+
+from .controller import PID
+from .scenario import SURFACES, Scenario
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+FMU_DIR = os.path.join(ROOT, "build", "fmus")
+SYSTEMS_FILE = os.path.join(HERE, "systems.toml")
+ORDERS = ("gauss-seidel", "jacobi")
+KMH = 3.6  # km/h per m/s
+
+
+class MasterError(Exception):
+    """A co-simulation that cannot run or failed: names the FMU, the call, the time and the
+    FMU's own log messages."""
+
+
+@dataclass
+class System:
+    name: str
+    description: str
+    instances: list            # [(instance name, FMU file stem)], in stepping order
+    connections: list          # [(from 'inst.var', to 'inst.var')]
+    signals: dict              # recorded name -> 'inst.var'
+    throttle: list = field(default_factory=list)  # inputs the controller writes (0...1)
+    grade: list = field(default_factory=list)     # inputs the road grade goes to
+    surface: str = None        # Integer parameter selecting Table 1's road surface
+    speed: str = None          # the output the controller reads [m/s]
+    monolithic: str = None     # name of the whole-vehicle reference system
+
+
+def load_systems(path: str = SYSTEMS_FILE) -> dict:
+    """{name: System} from systems.toml."""
+    with open(path, "rb") as f:
+        data = tomllib.load(f)
+    return {name: System(name=name, description=d["description"],
+                         instances=[tuple(i) for i in d["instances"]],
+                         connections=[tuple(c) for c in d["connections"]],
+                         signals=dict(d["signals"]), throttle=d.get("throttle", []),
+                         grade=d.get("grade", []), surface=d.get("surface"),
+                         speed=d.get("speed"), monolithic=d.get("monolithic"))
+            for name, d in data.items()}
+
+
+def _split(port: str):
+    instance, _, variable = port.partition(".")
+    return instance, variable
+
+
+@dataclass
+class Slave:
+    """One FMU instance and the buffers the master exchanges through."""
+    name: str
+    fmu: FMU2Slave
+    variables: dict                       # name -> fmpy ScalarVariable
+    inputs: list = field(default_factory=list)     # names, in the order of input_values
+    outputs: list = field(default_factory=list)    # Real names, in the order of output_values
+    integer_outputs: list = field(default_factory=list)
+    messages: list = field(default_factory=list)   # the FMU's log, for error reports
+
+    def finish_setup(self):
+        def buffer(ctype, n):
+            return (ctype * max(n, 1))()
+        self.input_vrs = buffer(ctypes.c_uint, len(self.inputs))
+        self.input_values = buffer(ctypes.c_double, len(self.inputs))
+        self.output_vrs = buffer(ctypes.c_uint, len(self.outputs))
+        self.output_values = buffer(ctypes.c_double, len(self.outputs))
+        self.integer_vrs = buffer(ctypes.c_uint, len(self.integer_outputs))
+        self.integer_values = buffer(ctypes.c_int, len(self.integer_outputs))
+        for k, n in enumerate(self.inputs):
+            self.input_vrs[k] = self.variables[n].valueReference
+        for k, n in enumerate(self.outputs):
+            self.output_vrs[k] = self.variables[n].valueReference
+        for k, n in enumerate(self.integer_outputs):
+            self.integer_vrs[k] = self.variables[n].valueReference
+        functions = self.fmu._functions
+        self._set_real = functions["fmi2SetReal"]
+        self._get_real = functions["fmi2GetReal"]
+        self._get_integer = functions["fmi2GetInteger"]
+        self._do_step = functions["fmi2DoStep"]
+        self.component = self.fmu.component
+
+    def check(self, status, call, t):
+        if status > 1:   # worse than fmi2Warning
+            log = "\n".join(f"    {m}" for m in self.messages[-10:]) or "    (no message)"
+            raise MasterError(f"FMU '{self.name}' ({self.fmu.modelIdentifier}) returned "
+                              f"{['OK', 'Warning', 'Discard', 'Error', 'Fatal', 'Pending'][status]}"
+                              f" from {call} at t = {t:.6g} s. Its log:\n{log}")
+
+    def set_inputs(self, t):
+        if self.inputs:
+            self.check(self._set_real(self.component, self.input_vrs, len(self.inputs),
+                                      self.input_values), "fmi2SetReal", t)
+
+    def get_outputs(self, t):
+        if self.outputs:
+            self.check(self._get_real(self.component, self.output_vrs, len(self.outputs),
+                                      self.output_values), "fmi2GetReal", t)
+        if self.integer_outputs:
+            self.check(self._get_integer(self.component, self.integer_vrs,
+                                         len(self.integer_outputs), self.integer_values),
+                       "fmi2GetInteger", t)
+
+    def do_step(self, t, h):
+        self.check(self._do_step(self.component, t, h, 1), "fmi2DoStep", t)
+
+
+class CoSimulation:
+    """The system's FMUs, loaded and connected; `run()` simulates a scenario.
+
+    fmu_dir: where the FMU files are; step: macro step [s]; order: 'gauss-seidel' or 'jacobi';
+    parameters: {'inst.var': value} set before initialisation.
+    Raises MasterError for a missing FMU or a port that does not exist."""
+
+    def __init__(self, system: System, *, fmu_dir: str = FMU_DIR, step: float = 0.01,
+                 order: str = "gauss-seidel", parameters: dict = None):
+        if not step > 0:
+            raise MasterError(f"macro step must be positive (got {step})")
+        if order not in ORDERS:
+            raise MasterError(f"unknown order '{order}' (choose from {', '.join(ORDERS)})")
+        self.system, self.step, self.order = system, step, order
+        self.parameters = dict(parameters or {})
+        self.fmu_dir = fmu_dir
+        self.slaves: dict = {}
+        self._work = None
+
+    # ---- loading ----
+    def _load(self):
+        self._work = tempfile.mkdtemp(prefix="cosim-")
+        for instance, stem in self.system.instances:
+            path = os.path.join(self.fmu_dir, stem + ".fmu")
+            if not os.path.exists(path):
+                raise MasterError(f"{path} is missing: run `make fmus` first")
+            description = read_model_description(path)
+            unzipped = extract(path, os.path.join(self._work, instance))
+            fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzipped,
+                            modelIdentifier=description.coSimulation.modelIdentifier,
+                            instanceName=instance)
+            slave = Slave(instance, fmu, {v.name: v for v in description.modelVariables})
+            slave.callbacks = self._callbacks(slave)
+            fmu.instantiate(callbacks=slave.callbacks)
+            self.slaves[instance] = slave
+        self._wire()
+
+    @staticmethod
+    def _callbacks(slave: Slave):
+        def logger(environment, instance, status, category, message):
+            slave.messages.append(message.decode(errors="replace") if message else "")
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:   # fmpy's proxy formats the message's printf arguments before our logger sees it
+            from fmpy.logging import addLoggerProxy
+            addLoggerProxy(ctypes.byref(callbacks))
+        except Exception:  # without the proxy the messages are unformatted, still useful
+            pass
+        return callbacks
+
+    def _port(self, port: str, causality=None):
+        instance, variable = _split(port)
+        if instance not in self.slaves:
+            raise MasterError(f"{self.system.name}: unknown instance '{instance}' in '{port}'")
+        slave = self.slaves[instance]
+        if variable not in slave.variables:
+            raise MasterError(f"{self.system.name}: {slave.fmu.modelIdentifier} has no variable "
+                              f"'{variable}' ('{port}')")
+        if causality and slave.variables[variable].causality != causality:
+            raise MasterError(f"{self.system.name}: '{port}' is not an {causality}")
+        return slave, variable
+
+    def _wire(self):
+        """Buffers and copy lists: which output value feeds which input value."""
+        self._copies = []           # (destination slave, input index, source slave, output index)
+        self._throttle, self._grade = [], []
+
+        def output_index(slave, variable):
+            if variable not in slave.outputs:
+                slave.outputs.append(variable)
+            return slave.outputs.index(variable)
+
+        def input_index(slave, variable):
+            slave.inputs.append(variable)
+            return len(slave.inputs) - 1
+
+        for source, destination in self.system.connections:
+            src, out = self._port(source, "output")
+            dst, inp = self._port(destination, "input")
+            self._copies.append((dst, input_index(dst, inp), src, output_index(src, out)))
+        for port in self.system.throttle:
+            slave, inp = self._port(port, "input")
+            self._throttle.append((slave, input_index(slave, inp)))
+        for port in self.system.grade:
+            slave, inp = self._port(port, "input")
+            self._grade.append((slave, input_index(slave, inp)))
+        self._speed = None
+        if self.system.speed:
+            speed_slave, speed_var = self._port(self.system.speed, "output")
+            self._speed = (speed_slave, output_index(speed_slave, speed_var))
+        self._recorded = []         # (signal name, slave, index, is integer)
+        for name, port in self.system.signals.items():
+            slave, var = self._port(port)
+            if slave.variables[var].type == "Integer":
+                slave.integer_outputs.append(var)
+                self._recorded.append((name, slave, len(slave.integer_outputs) - 1, True))
+            else:
+                self._recorded.append((name, slave, output_index(slave, var), False))
+        self._units = {name: getattr(self._port(port)[0].variables[self._port(port)[1]], "unit",
+                                     None) or "1" for name, port in self.system.signals.items()}
+        for slave in self.slaves.values():
+            slave.finish_setup()
+
+    def units(self) -> dict:
+        """{signal: unit} of the recorded signals (from the modelDescriptions of the last run)."""
+        return dict(self._units)
+
+    # ---- running ----
+    def run(self, scenario: Scenario, progress=None) -> dict:
+        """Simulates the scenario; returns {signal: numpy array} with 'time', 'throttle'
+        [%] and 'v_ref' [km/h] (NaN in open loop).  progress(t, duration) is called now and
+        then.  Raises MasterError if an FMU fails (the FMUs are freed in any case)."""
+        try:
+            self._load()
+            return self._simulate(scenario, progress)
+        finally:
+            self.close()
+
+    def _set_parameters(self, scenario: Scenario):
+        values = {}
+        if self.system.surface:
+            self._port(self.system.surface, "parameter")
+            values[self.system.surface] = SURFACES[scenario.surface]
+        values.update(self.parameters)
+        for port, value in values.items():
+            slave, var = self._port(port)
+            v = slave.variables[var]
+            if v.causality not in ("parameter", "input") and v.initial not in ("exact", "approx"):
+                raise MasterError(f"'{port}' cannot be set (causality {v.causality})")
+            setter = {"Real": slave.fmu.setReal, "Integer": slave.fmu.setInteger,
+                      "Boolean": slave.fmu.setBoolean}[v.type]
+            self._call(slave, f"fmi2Set{v.type}", 0.0, setter, [v.valueReference], [value])
+
+    @staticmethod
+    def _call(slave, name, t, function, *args, **kwargs):
+        """An fmpy call whose failure becomes a MasterError with the FMU's log."""
+        try:
+            return function(*args, **kwargs)
+        except FMICallException as exc:
+            slave.check(exc.status, name, t)
+            raise
+
+    def _exchange(self):
+        for dst, k, src, j in self._copies:
+            dst.input_values[k] = src.output_values[j]
+
+    def _simulate(self, scenario: Scenario, progress) -> dict:
+        h, duration = self.step, scenario.duration
+        n = int(round(duration / h))
+        if n < 1 or abs(n * h - duration) > 1e-9 * max(1.0, duration):
+            raise MasterError(f"the duration {duration} s is not a whole number of macro steps "
+                              f"of {h} s")
+        order = list(self.slaves.values())
+        for slave in order:
+            self._call(slave, "fmi2SetupExperiment", 0.0, slave.fmu.setupExperiment, startTime=0.0)
+        self._set_parameters(scenario)
+        for slave in order:
+            self._call(slave, "fmi2EnterInitializationMode", 0.0, slave.fmu.enterInitializationMode)
+        controller = None
+        if scenario.closed_loop:
+            if self._speed is None:
+                raise MasterError(f"{self.system.name} has no speed output for the controller")
+            controller = PID(scenario.kp, scenario.ki, scenario.kd, h, 0.0, 100.0)
+        grade = scenario.grade
+        for slave, k in self._grade:
+            slave.input_values[k] = grade
+        # Consistent initial exchange: sweep outputs -> inputs until they agree.
+        throttle = self._throttle_at(0.0, scenario, controller, 0.0, advance=False)
+        for sweep in range(20):
+            before = [list(s.output_values) for s in order]
+            for slave in order:
+                self._exchange()
+                slave.set_inputs(0.0)
+                slave.get_outputs(0.0)
+            if all(list(s.output_values) == b for s, b in zip(order, before)) and sweep:
+                break
+        for slave in order:
+            self._call(slave, "fmi2ExitInitializationMode", 0.0, slave.fmu.exitInitializationMode)
+            slave.get_outputs(0.0)
+
+        names = ["time", "throttle", "v_ref"] + [r[0] for r in self._recorded]
+        data = np.empty((n + 1, len(names)))
+        self._record(data, 0, 0.0, throttle, scenario)
+        started = clock.perf_counter()
+        last_report = started
+        gauss_seidel = self.order == "gauss-seidel"
+        for step in range(n):
+            t = step * h
+            speed = self._speed[0].output_values[self._speed[1]] if self._speed else 0.0
+            throttle = self._throttle_at(t, scenario, controller, speed)
+            if gauss_seidel:
+                for slave in order:
+                    self._exchange()
+                    slave.set_inputs(t)
+                    slave.do_step(t, h)
+                    slave.get_outputs(t + h)
+            else:
+                self._exchange()
+                for slave in order:
+                    slave.set_inputs(t)
+                    slave.do_step(t, h)
+                for slave in order:
+                    slave.get_outputs(t + h)
+            self._record(data, step + 1, t + h, throttle, scenario)
+            if progress is not None and step % 200 == 0:
+                now = clock.perf_counter()
+                if now - last_report > 0.5:
+                    progress(t + h, duration)
+                    last_report = now
+        return {name: data[:, k] for k, name in enumerate(names)}
+
+    def _throttle_at(self, t, scenario, controller, speed, advance=True):
+        """Throttle [%] for the step starting at t, written to the throttle inputs (0...1).
+        advance=False reads the controller's output without moving its state."""
+        if controller is None:
+            percent = scenario.throttle_percent(t)
+        else:
+            error = scenario.target_kmh(t) - KMH * speed
+            percent = controller.update(error) if advance else controller.output(error)
+        for slave, k in self._throttle:
+            slave.input_values[k] = percent / 100.0
+        return percent
+
+    def _record(self, data, row, t, throttle, scenario):
+        record = data[row]
+        record[0] = t
+        record[1] = throttle
+        record[2] = scenario.target_kmh(t) if scenario.closed_loop else np.nan
+        for k, (_, slave, index, integer) in enumerate(self._recorded, start=3):
+            record[k] = slave.integer_values[index] if integer else slave.output_values[index]
+
+    def close(self):
+        """Terminates and frees every FMU loaded (errors on the way out are ignored: the first
+        error is the one reported)."""
+        for slave in self.slaves.values():
+            try:
+                slave.fmu.terminate()
+            except Exception:
+                pass
+            try:
+                slave.fmu.freeInstance()
+            except Exception:
+                pass
+        self.slaves = {}
+        if self._work:
+            shutil.rmtree(self._work, ignore_errors=True)
+            self._work = None

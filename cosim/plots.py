@@ -1,0 +1,62 @@
+"""PNG plots of runs, with the panels of the paper's Figure 15 (and Figure 13)."""
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .master import KMH  # noqa: E402
+from .results import atomic_write  # noqa: E402
+from .summary import RPM  # noqa: E402
+
+
+def _speeds(ax, t, r, label, color):
+    ax.plot(t, r["v"] * KMH, color=color, label=f"{label} vehicle")
+    radius = 0.465   # Table 3 wheel radius: wheel speeds as the road speed they would roll at
+    ax.plot(t, r["w_front"] * radius * KMH, color=color, ls="--", lw=0.8, label=f"{label} front wheel")
+    ax.plot(t, r["w_rear"] * radius * KMH, color=color, ls=":", lw=0.8, label=f"{label} rear wheel")
+    if "v_ref" in r and not np.all(np.isnan(r["v_ref"])) and not getattr(ax, "_target_drawn", False):
+        ax.plot(t, r["v_ref"], color="grey", lw=0.8, label="target")
+        ax._target_drawn = True
+
+
+def _ratio(ax, t, r, label, color):
+    ax.plot(t, r["ratio"], color=color, label=f"{label} ratio")
+    if "gear" in r:
+        ax2 = ax.twinx() if not hasattr(ax, "_gear_axis") else ax._gear_axis
+        ax._gear_axis = ax2
+        ax2.step(t, r["gear"], color=color, where="post", lw=0.6, alpha=0.6)
+        ax2.set_ylabel("AT gear [-]")
+
+
+PANELS = [
+    ("Vehicle and wheel speeds", "speed [km/h]", _speeds),
+    ("Engine speed", "engine speed [rpm]", lambda ax, t, r, l, c: ax.plot(t, r["w_engine"] * RPM, color=c, label=l)),
+    ("Engine torque", "torque [N m]", lambda ax, t, r, l, c: ax.plot(t, r["tau_engine"], color=c, label=l)),
+    ("Transmission ratio", "ratio [-]", _ratio),
+    ("Vehicle acceleration", "acceleration [m/s²]", lambda ax, t, r, l, c: ax.plot(t, r["a"], color=c, label=l)),
+    ("Fuel consumed", "fuel [kg]", lambda ax, t, r, l, c: ax.plot(t, r["fuel_mass"], color=c, label=l)),
+]
+COLORS = ["tab:blue", "tab:red", "tab:green", "tab:orange"]
+
+
+def plot_runs(runs: dict, path: str, title: str) -> None:
+    """Writes a PNG with the six panels, one line set per run ({label: result})."""
+    fig, axes = plt.subplots(3, 2, figsize=(13, 10), sharex=True)
+    for (label, result), color in zip(runs.items(), COLORS):
+        for ax, (_, _, draw) in zip(axes.flat, PANELS):
+            draw(ax, result["time"], result, label, color)
+    for ax, (name, ylabel, _) in zip(axes.flat, PANELS):
+        ax.set_title(name)
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    fig.suptitle(title)
+    fig.tight_layout()
+    with atomic_write(path, "wb") as f:
+        fig.savefig(f, format="png", dpi=110)
+    plt.close(fig)

@@ -1,0 +1,111 @@
+"""What a run's time series say: the figures the paper compares AT and CVT on."""
+from __future__ import annotations
+
+import numpy as np
+
+from .master import KMH
+
+RPM = 30.0 / np.pi          # rpm per rad/s
+FUEL_DENSITY = 0.832        # kg/L, diesel (vehicle-model.md)
+
+
+def first_time_at(t, values, level):
+    """First time values reach level (linear interpolation between samples), or None."""
+    above = np.nonzero(values >= level)[0]
+    if not len(above):
+        return None
+    k = above[0]
+    if k == 0:
+        return float(t[0])
+    w = (level - values[k - 1]) / (values[k] - values[k - 1])
+    return float(t[k - 1] + w * (t[k] - t[k - 1]))
+
+
+def shifts(result) -> list:
+    """AT gear changes: [{time, from, to, speed_drop_kmh, acceleration_dip}] where the speed
+    drop is how far the speed falls below its value at the shift within the next 2 s, and the
+    acceleration dip how far the acceleration falls below its value just before the shift."""
+    if "gear" not in result:
+        return []
+    t, gear, v, a = result["time"], result["gear"], result["v"] * KMH, result["a"]
+    found = []
+    for k in np.nonzero(np.diff(gear) != 0)[0] + 1:
+        window = (t >= t[k]) & (t <= t[k] + 2.0)
+        found.append({
+            "time_s": float(t[k]), "from": int(gear[k - 1]), "to": int(gear[k]),
+            "speed_drop_kmh": float(max(0.0, v[k] - v[window].min())),
+            "acceleration_dip_m_s2": float(max(0.0, a[k - 1] - a[window].min())),
+        })
+    return found
+
+
+def summarize(result, name: str) -> dict:
+    """The run's figures: times to 60 and 90 km/h, peak acceleration, fuel (kg, L, L/100 km),
+    mean engine speed while accelerating (a > 0.05 m/s2) and decelerating (a < -0.05 m/s2),
+    the shifts and the speed dip at each."""
+    t = result["time"]
+    v = result["v"] * KMH
+    a = result["a"]
+    fuel = float(result["fuel_mass"][-1] - result["fuel_mass"][0])
+    distance_km = float(result["x"][-1] - result["x"][0]) / 1000.0
+    rpm = result["w_engine"] * RPM
+    accelerating, decelerating = a > 0.05, a < -0.05
+    found = shifts(result)
+    target = result.get("v_ref")
+    top = 90.0 if target is None or np.all(np.isnan(target)) else float(np.nanmax(target))
+    return {
+        "run": name,
+        "duration_s": float(t[-1]),
+        "time_to_60_kmh_s": first_time_at(t, v, 60.0),
+        "time_to_90_kmh_s": first_time_at(t, v, 90.0),
+        # the controlled runs approach their 90 km/h target asymptotically
+        "time_to_98pct_of_top_target_s": first_time_at(t, v, 0.98 * top),
+        "max_speed_kmh": float(v.max()),
+        "peak_acceleration_m_s2": float(a.max()),
+        "fuel_kg": fuel,
+        "fuel_L": fuel / FUEL_DENSITY,
+        "distance_km": distance_km,
+        "fuel_L_per_100km": fuel / FUEL_DENSITY / distance_km * 100.0 if distance_km > 0 else None,
+        "engine_rpm_accelerating_mean": float(rpm[accelerating].mean()) if accelerating.any() else None,
+        "engine_rpm_decelerating_mean": float(rpm[decelerating].mean()) if decelerating.any() else None,
+        "shifts": len(found),
+        "shift_events": found,
+    }
+
+
+ROWS = [("time_to_60_kmh_s", "time to 60 km/h", "s", 2),
+        ("time_to_90_kmh_s", "time to 90 km/h", "s", 2),
+        ("time_to_98pct_of_top_target_s", "time to 98 % of the top target speed", "s", 2),
+        ("max_speed_kmh", "maximum speed", "km/h", 1),
+        ("peak_acceleration_m_s2", "peak acceleration", "m/s²", 2),
+        ("fuel_kg", "fuel", "kg", 4), ("fuel_L", "fuel", "L", 3),
+        ("fuel_L_per_100km", "fuel per distance", "L/100 km", 2),
+        ("distance_km", "distance", "km", 3),
+        ("engine_rpm_accelerating_mean", "mean engine speed while accelerating", "rpm", 0),
+        ("engine_rpm_decelerating_mean", "mean engine speed while decelerating", "rpm", 0),
+        ("shifts", "gear shifts", "", 0)]
+
+
+def markdown(summaries: list) -> str:
+    """A Markdown table with one column per run (and the CVT/AT difference for two runs)."""
+    names = [s["run"] for s in summaries]
+    header = "| figure | unit | " + " | ".join(names) + (" | difference |" if len(names) == 2 else " |")
+    lines = [header, "|" + "---|" * (len(names) + 2 + (len(names) == 2))]
+
+    def cell(value, digits):
+        return "–" if value is None else f"{value:.{digits}f}"
+    for key, label, unit, digits in ROWS:
+        values = [s[key] for s in summaries]
+        row = f"| {label} | {unit} | " + " | ".join(cell(v, digits) for v in values) + " |"
+        if len(values) == 2:
+            a, b = values
+            diff = "–" if a is None or b is None or a == 0 else f"{100.0 * (b - a) / a:+.1f} %"
+            row += f" {diff} |"
+        lines.append(row)
+    dips = [(s["run"], e) for s in summaries for e in s["shift_events"]]
+    if dips:
+        lines += ["", "| run | shift | at | speed drop | acceleration dip |", "|---|---|---|---|---|"]
+        lines += [f"| {run} | {e['from']}→{e['to']} | {e['time_s']:.2f} s | "
+                  f"{e['speed_drop_kmh']:.2f} km/h | {e['acceleration_dip_m_s2']:.2f} m/s² |"
+                  for run, e in dips]
+    return "\n".join(lines) + "\n"
