@@ -104,6 +104,8 @@ def run_with_log(fmu, interface, start_values):
     return "\n".join(messages)
 
 
+# fmpy's CVode callback raises inside C on the discarded step; pytest reports it as unraisable.
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 @pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
 def test_nan_derivative_is_an_error_naming_the_variable(test_fmu, interface):
     log = run_with_log(test_fmu("Faults"), interface, {"fault": 1})
