@@ -75,6 +75,8 @@ def main() -> int:
                 continue
             evaluation = "no states" if ns != ns else f"{ns / 1000:.3f}"
             print(f"{stem:<12} {build:9.2f} {evaluation:>17} {us:18.2f}")
+    from benchmarks import cosim
+    cosim.main()
     return 0
 
 

@@ -99,12 +99,47 @@ class Slave:
             self.output_vrs[k] = self.variables[n].valueReference
         for k, n in enumerate(self.integer_outputs):
             self.integer_vrs[k] = self.variables[n].valueReference
-        functions = self.fmu._functions
-        self._set_real = functions["fmi2SetReal"]
-        self._get_real = functions["fmi2GetReal"]
-        self._get_integer = functions["fmi2GetInteger"]
-        self._do_step = functions["fmi2DoStep"]
+        # Direct calls: prototypes taking raw addresses (preallocated buffers passed as ints)
+        # and keeping the GIL (the functions are short; releasing it costs more than they do).
+        library = self.fmu.dll
+        array_call = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p,
+                                       ctypes.c_size_t, ctypes.c_void_p)
+        step_call = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double,
+                                      ctypes.c_double, ctypes.c_int)
+
+        def bind(prototype, name):
+            return prototype(ctypes.cast(getattr(library, name), ctypes.c_void_p).value)
+        self._set_real = bind(array_call, "fmi2SetReal")
+        self._get_real = bind(array_call, "fmi2GetReal")
+        self._get_integer = bind(array_call, "fmi2GetInteger")
+        self._do_step = bind(step_call, "fmi2DoStep")
         self.component = self.fmu.component
+        self.bind_addresses()
+
+    def bind_addresses(self):
+        """Raw addresses of the buffers (again after a buffer is moved)."""
+        address = ctypes.addressof
+        self.input_vrs_at, self.input_values_at = address(self.input_vrs), address(self.input_values)
+        self.output_vrs_at, self.output_values_at = address(self.output_vrs), address(self.output_values)
+        self.integer_vrs_at = address(self.integer_vrs)
+        self.integer_values_at = address(self.integer_values)
+
+    def set_inputs(self, t):
+        if self.inputs:
+            self.check(self._set_real(self.component, self.input_vrs_at, len(self.inputs),
+                                      self.input_values_at), "fmi2SetReal", t)
+
+    def get_outputs(self, t):
+        if self.outputs:
+            self.check(self._get_real(self.component, self.output_vrs_at, len(self.outputs),
+                                      self.output_values_at), "fmi2GetReal", t)
+        if self.integer_outputs:
+            self.check(self._get_integer(self.component, self.integer_vrs_at,
+                                         len(self.integer_outputs), self.integer_values_at),
+                       "fmi2GetInteger", t)
+
+    def do_step(self, t, h):
+        self.check(self._do_step(self.component, t, h, 1), "fmi2DoStep", t)
 
     def check(self, status, call, t):
         if status > 1:   # worse than fmi2Warning
@@ -112,23 +147,6 @@ class Slave:
             raise MasterError(f"FMU '{self.name}' ({self.fmu.modelIdentifier}) returned "
                               f"{['OK', 'Warning', 'Discard', 'Error', 'Fatal', 'Pending'][status]}"
                               f" from {call} at t = {t:.6g} s. Its log:\n{log}")
-
-    def set_inputs(self, t):
-        if self.inputs:
-            self.check(self._set_real(self.component, self.input_vrs, len(self.inputs),
-                                      self.input_values), "fmi2SetReal", t)
-
-    def get_outputs(self, t):
-        if self.outputs:
-            self.check(self._get_real(self.component, self.output_vrs, len(self.outputs),
-                                      self.output_values), "fmi2GetReal", t)
-        if self.integer_outputs:
-            self.check(self._get_integer(self.component, self.integer_vrs,
-                                         len(self.integer_outputs), self.integer_values),
-                       "fmi2GetInteger", t)
-
-    def do_step(self, t, h):
-        self.check(self._do_step(self.component, t, h, 1), "fmi2DoStep", t)
 
 
 class CoSimulation:
@@ -235,6 +253,33 @@ class CoSimulation:
                                      None) or "1" for name, port in self.system.signals.items()}
         for slave in self.slaves.values():
             slave.finish_setup()
+        self._share_output_buffers()
+
+    def _share_output_buffers(self):
+        """Puts every slave's output buffer into one numpy array per type, so that a macro
+        step is recorded with one indexing operation."""
+        slaves = list(self.slaves.values())
+        # (a slave without outputs still gets a one-element buffer)
+        self._all_reals = np.zeros(sum(max(1, len(s.outputs)) for s in slaves))
+        self._all_integers = np.zeros(sum(max(1, len(s.integer_outputs)) for s in slaves),
+                                      dtype=np.intc)
+        real_offset, integer_offset, offsets = 0, 0, {}
+        for slave in slaves:
+            n, m = max(1, len(slave.outputs)), max(1, len(slave.integer_outputs))
+            slave.output_values = (ctypes.c_double * n).from_buffer(self._all_reals, 8 * real_offset)
+            slave.integer_values = (ctypes.c_int * m).from_buffer(
+                self._all_integers, self._all_integers.itemsize * integer_offset)
+            slave.bind_addresses()
+            offsets[slave.name] = (real_offset, integer_offset)
+            real_offset += n
+            integer_offset += m
+        real, integer = ([], []), ([], [])
+        for column, (_, slave, index, is_integer) in enumerate(self._recorded, start=3):
+            target = integer if is_integer else real
+            target[0].append(column)
+            target[1].append(offsets[slave.name][1 if is_integer else 0] + index)
+        self._real_record = tuple(np.array(x, dtype=int) for x in real)
+        self._integer_record = (list(integer[0]), np.array(integer[1], dtype=int))
 
     def units(self) -> dict:
         """{signal: unit} of the recorded signals (from the modelDescriptions of the last run)."""
@@ -245,8 +290,10 @@ class CoSimulation:
         """Simulates the scenario; returns {signal: numpy array} with 'time', 'throttle'
         [%] and 'v_ref' [km/h] (NaN in open loop).  progress(t, duration) is called now and
         then.  Raises MasterError if an FMU fails (the FMUs are freed in any case)."""
+        started = self._t0 = clock.perf_counter()
         try:
             self._load()
+            self.timing = {"load_s": clock.perf_counter() - started}
             return self._simulate(scenario, progress)
         finally:
             self.close()
@@ -318,30 +365,76 @@ class CoSimulation:
         self._record(data, 0, 0.0, throttle, scenario)
         started = clock.perf_counter()
         last_report = started
-        gauss_seidel = self.order == "gauss-seidel"
+        self.timing["initialize_s"] = started - self.timing["load_s"] - self._t0
+        # The hot loop: everything it touches is bound to locals, the FMI functions are
+        # called directly, a non-zero status is looked at only when it occurs.
+        plan = [(slave, [(k, src.output_values, j) for dst, k, src, j in self._copies
+                         if dst is slave],
+                 slave._set_real, slave._do_step, slave._get_real, slave._get_integer,
+                 slave.component, slave.input_vrs_at, len(slave.inputs), slave.input_values_at,
+                 slave.output_vrs_at, len(slave.outputs), slave.output_values_at,
+                 slave.integer_vrs_at, len(slave.integer_outputs), slave.integer_values_at,
+                 slave.input_values)
+                for slave in order]
+        real_columns, real_sources = self._real_record
+        integer_columns, integer_sources = self._integer_record
+        all_reals, all_integers = self._all_reals, self._all_integers
+        closed_loop = controller is not None
+        throttle_inputs = self._throttle
+        target, percent_at = scenario.target_kmh, scenario.throttle_percent
+        speed_buffer, speed_index = self._speed if self._speed else (None, 0)
+        jacobi = self.order == "jacobi"
         for step in range(n):
             t = step * h
-            speed = self._speed[0].output_values[self._speed[1]] if self._speed else 0.0
-            throttle = self._throttle_at(t, scenario, controller, speed)
-            if gauss_seidel:
-                for slave in order:
-                    self._exchange()
-                    slave.set_inputs(t)
-                    slave.do_step(t, h)
-                    slave.get_outputs(t + h)
+            if closed_loop:
+                reference = target(t)
+                throttle = controller.update(reference - KMH * speed_buffer.output_values[speed_index])
             else:
-                self._exchange()
-                for slave in order:
-                    slave.set_inputs(t)
-                    slave.do_step(t, h)
+                reference = np.nan
+                throttle = percent_at(t)
+            for slave, k in throttle_inputs:
+                slave.input_values[k] = 0.01 * throttle
+            if jacobi:
+                for entry in plan:
+                    for k, source, j in entry[1]:
+                        entry[-1][k] = source[j]
+            for (slave, copies, set_real, do_step, get_real, get_integer, component, in_vrs,
+                 n_in, in_values, out_vrs, n_out, out_values, int_vrs, n_int,
+                 int_values, in_buffer) in plan:
+                if not jacobi:
+                    for k, source, j in copies:
+                        in_buffer[k] = source[j]
+                if n_in:
+                    status = set_real(component, in_vrs, n_in, in_values)
+                    if status:
+                        slave.check(status, "fmi2SetReal", t)
+                status = do_step(component, t, h, 1)
+                if status:
+                    slave.check(status, "fmi2DoStep", t)
+                if not jacobi:
+                    if n_out:
+                        status = get_real(component, out_vrs, n_out, out_values)
+                        if status:
+                            slave.check(status, "fmi2GetReal", t + h)
+                    if n_int:
+                        status = get_integer(component, int_vrs, n_int, int_values)
+                        if status:
+                            slave.check(status, "fmi2GetInteger", t + h)
+            if jacobi:
                 for slave in order:
                     slave.get_outputs(t + h)
-            self._record(data, step + 1, t + h, throttle, scenario)
+            row = data[step + 1]
+            row[0], row[1], row[2] = t + h, throttle, reference
+            row[real_columns] = all_reals[real_sources]
+            if integer_columns:
+                row[integer_columns] = all_integers[integer_sources]
             if progress is not None and step % 200 == 0:
                 now = clock.perf_counter()
                 if now - last_report > 0.5:
                     progress(t + h, duration)
                     last_report = now
+        self.timing["steps_s"] = clock.perf_counter() - started
+        self.timing["macro_steps"] = n
         return {name: data[:, k] for k, name in enumerate(names)}
 
     def _throttle_at(self, t, scenario, controller, speed, advance=True):

@@ -72,8 +72,14 @@ class Progress:
 
     def __init__(self, label):
         self.label, self.tty, self.shown = label, sys.stderr.isatty(), False
+        self.last_line = 0.0
 
     def __call__(self, t, duration):
+        if not self.tty:   # a log, not a terminal: a line every 5 s of wall time at most
+            now = time.perf_counter()
+            if now - self.last_line < 5.0:
+                return
+            self.last_line = now
         self.shown = True
         end = "\r" if self.tty else "\n"
         print(f"  {self.label}: {t:7.1f} / {duration:.0f} s", end=end, file=sys.stderr, flush=True)

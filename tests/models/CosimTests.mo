@@ -27,6 +27,13 @@ package CosimTests "Models for testing the co-simulation master"
     annotation(Documentation(info = "<html><p>The other half; its output f_coupling depends
     directly on its input x1.</p></html>"));
   end MassB;
+  model PassThrough "A trivial FMU: output = input, no states (for the master's overhead)"
+    input Real u "Input";
+    output Real y "Equals u";
+  equation
+    y = u;
+    annotation(Documentation(info = "<html><p>Costs the FMU nothing per step.</p></html>"));
+  end PassThrough;
   annotation(Documentation(info = "<html><p>Split mass-spring system with a closed-form
-  solution.</p></html>"));
+  solution, and a trivial FMU.</p></html>"));
 end CosimTests;
