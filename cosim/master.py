@@ -376,9 +376,12 @@ class CoSimulation:
                  slave.integer_vrs_at, len(slave.integer_outputs), slave.integer_values_at,
                  slave.input_values)
                 for slave in order]
-        real_columns, real_sources = self._real_record
-        integer_columns, integer_sources = self._integer_record
         all_reals, all_integers = self._all_reals, self._all_integers
+        # Every output of every slave after each step (one contiguous copy per step); the
+        # recorded signals are picked out of them after the loop.
+        real_history = np.empty((n + 1, len(all_reals)))
+        integer_history = np.empty((n + 1, len(all_integers)), dtype=all_integers.dtype)
+        record_integers = bool(self._integer_record[0])
         closed_loop = controller is not None
         throttle_inputs = self._throttle
         target, percent_at = scenario.target_kmh, scenario.throttle_percent
@@ -425,9 +428,9 @@ class CoSimulation:
                     slave.get_outputs(t + h)
             row = data[step + 1]
             row[0], row[1], row[2] = t + h, throttle, reference
-            row[real_columns] = all_reals[real_sources]
-            if integer_columns:
-                row[integer_columns] = all_integers[integer_sources]
+            real_history[step + 1] = all_reals
+            if record_integers:
+                integer_history[step + 1] = all_integers
             if progress is not None and step % 200 == 0:
                 now = clock.perf_counter()
                 if now - last_report > 0.5:
@@ -435,6 +438,11 @@ class CoSimulation:
                     last_report = now
         self.timing["steps_s"] = clock.perf_counter() - started
         self.timing["macro_steps"] = n
+        real_columns, real_sources = self._real_record
+        data[1:, real_columns] = real_history[1:, real_sources]
+        integer_columns, integer_sources = self._integer_record
+        if integer_columns:
+            data[1:, integer_columns] = integer_history[1:, integer_sources]
         return {name: data[:, k] for k, name in enumerate(names)}
 
     def _throttle_at(self, t, scenario, controller, speed, advance=True):
