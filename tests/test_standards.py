@@ -111,3 +111,28 @@ def test_sources_are_complete(test_fmu):
     for f in listed:
         assert f"sources/{f}" in names
     assert {"sources/model.h", "sources/fmi2Functions.h"} <= names
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+@pytest.mark.parametrize("model", ["NonlinearLoop", "Counter", "Table"])
+def test_generated_fmu_is_clean_under_valgrind(test_fmu, model, tmp_path):
+    """instantiate -> simulate (ME and CS) -> free with generated code: no memory errors, no leaks."""
+    import subprocess
+    from conftest import ROOT
+    fmu = test_fmu(model)
+    unzipped = tmp_path / "fmu"
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(unzipped)
+    driver = tmp_path / "fmu_timing"
+    subprocess.run(["cc", "-g", "-std=c99", "-I", os.path.join(ROOT, "fmus", "runtime", "fmi2"),
+                    "-o", str(driver), os.path.join(ROOT, "benchmarks", "fmu_timing.c"), "-ldl"],
+                   check=True)
+    description = read_model_description(fmu)
+    result = subprocess.run(
+        ["valgrind", "-q", "--leak-check=full", "--errors-for-leak-kinds=definite,indirect",
+         "--error-exitcode=1", str(driver), str(unzipped),
+         description.coSimulation.modelIdentifier, description.guid,
+         str(len(description.derivatives)), "200", "300", "0.01"],
+        capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr
+    assert "dostep" in result.stdout
