@@ -466,8 +466,9 @@ def test_nan_in_co_simulation_discards_the_step(unzipped, vr):
     text = log.text()
     assert "s = " in text and "is not finite at t = 0.3566" in text
     assert "fmi2DoStep: step discarded at t = 0.3566" in text
-    # the failed tries before (retried with smaller steps) were not logged, only the last one
-    assert len(log.messages) == 2
+    # the failed tries before (retried with smaller steps) were not logged: one message, with
+    # status fmi2Discard, gives the integrator's reason and the model's (which variable, when)
+    assert len(log.messages) == 1 and log.messages[0][0] == DISCARD
     assert failing(f.doStep, t_last, 0.1) == ERROR
     assert "fmi2DoStep: not allowed in state stepFailed" in log.text()
     f.terminate()

@@ -3,8 +3,14 @@
  *
  * Inputs are held constant over the step.  The method is the Integer parameter solver.method:
  *   1 Rosenbrock23 - the L-stable Rosenbrock-W pair of Shampine & Reichelt's ode23s, with a
- *     forward-difference Jacobian (and df/dt) that is kept across steps and communication points
- *     until a step is rejected with it, an event occurs or an input changes;
+ *     forward-difference Jacobian (and df/dt).  As a W-method it stays second order with an
+ *     approximate Jacobian, so the Jacobian is kept across steps and communication points, also
+ *     when continuous inputs change, and renewed only after an event (in the step, or at a
+ *     communication point where a relation, a discrete variable or a parameter changed), after
+ *     two rejected steps in a row, or when it appears to hold the steps back (jacobian_policy).
+ *     The LU factors of W are kept while the step size stays within W_TOLERANCE below the one
+ *     they were computed for (factor_w): at communication-step-limited steps, the usual case in
+ *     co-simulation, a step costs two derivative evaluations and three triangular solves;
  *   2 Bogacki-Shampine 3(2), explicit, error-controlled (ode23);
  *   3 Bogacki-Shampine 3 with a fixed step (ode3);  4 classical Runge-Kutta with a fixed step.
  * The fixed-step methods divide the communication step into ceil(h / solver.step) equal steps
@@ -24,7 +30,13 @@
  * Failures (a Newton block that does not converge, a NaN): the adaptive methods retry with a
  * quarter of the step and discard the communication step (fmi2Discard) only when the step falls
  * below the minimum; the fixed-step methods discard at once.  A discarded step leaves the
- * instance at the last accepted point, whose time fmi2LastSuccessfulTime reports. */
+ * instance at the last accepted point, whose time fmi2LastSuccessfulTime reports, and logs one
+ * message with status fmi2Discard that says why (with the model's own message: which variable
+ * is not finite or which block failed, and when).
+ *
+ * With logging on, every fmi2DoStep ends with a logInfo message of the work counters since the
+ * instantiation: steps, rejected steps, model evaluations, Jacobians, LU factorisations of W and
+ * state events. */
 #include <float.h>
 #include <math.h>
 #include <string.h>
@@ -32,6 +44,10 @@
 
 #define EVENT_TIME_TOLERANCE 1e-12 /* relative to max(1, |t|) */
 #define MAX_STALLED_EVENTS 100     /* consecutive events without time advancing: chattering */
+#define W_TOLERANCE 0.1            /* relative decrease of h that refactors W (Rosenbrock23) */
+#define SLOW_STEPS 3               /* steps that cannot grow with an old Jacobian: renew it */
+#define SLOW_GROWTH 1.1            /* growth factor of the step size below which it "cannot" */
+#define FAST_GROWTH 1.5            /* a step that can grow by more: the Jacobian is good */
 
 typedef struct {
     ModelInstance *m;
@@ -96,6 +112,38 @@ static int compute_jacobian(Integrator *it, double t) {
     if (derivatives(it, t_plus, rt->x0, rt->ft) != MODEL_OK) return MODEL_ERROR;
     for (size_t i = 0; i < n; i++) rt->dfdt[i] = (rt->ft[i] - rt->f0[i]) / (t_plus - t);
     rt->jacobian_valid = 1;
+    rt->jacobian_age = 0;
+    rt->w_h = 0; /* W is refactored with the new Jacobian */
+    rt->count.jacobians++;
+    return MODEL_OK;
+}
+
+/* The LU factors of W = I - w_h*d*J for a step h.  Those of the last step are kept while
+ * (1 - W_TOLERANCE) w_h <= h <= w_h (to rounding): a W-method is consistent with any matrix in
+ * place of the Jacobian, here the Jacobian scaled by c = w_h / h >= 1.  Only c >= 1 is safe: for
+ * a very stiff component the stability function of ode23s with c J instead of J tends to
+ * R = 1 - 2 / (d c) + 1 / (2 (d c)^2), which is 0 for c = 1 (L-stable), -0.42 for c = 1 / 0.9,
+ * but exceeds 1 (unstable) for c < 0.854.  w depends on the Jacobian and w_h only, which FMU
+ * states save: after a restore it is refactored with the same w_h, bit for bit. */
+static int factor_w(Integrator *it, double t, double h) {
+    RuntimeData *rt = it->rt;
+    size_t n = it->nx;
+    if (!(h >= (1 - W_TOLERANCE) * rt->w_h && h <= (1 + 1e-9) * rt->w_h)) {
+        rt->w_h = h;
+        rt->w_factored = 0;
+    }
+    if (rt->w_factored) return MODEL_OK;
+    const double hd = rt->w_h / (2 + sqrt(2.0));
+    for (size_t i = 0; i < n; i++)
+        for (size_t j = 0; j < n; j++) rt->w[i * n + j] = (i == j) - hd * rt->jacobian[i * n + j];
+    rt->count.factorizations++;
+    if (lu_factor(rt->w, n, rt->pivots) != MODEL_OK) {
+        rt->w_h = 0;
+        model_log_error(it->m, "Rosenbrock23: singular iteration matrix at t = %.17g, h = %g", t,
+                        h);
+        return MODEL_ERROR;
+    }
+    rt->w_factored = 1;
     return MODEL_OK;
 }
 
@@ -105,13 +153,7 @@ static int rosenbrock23(Integrator *it, double t, double h, double t1, double *e
     size_t n = it->nx;
     const double d = 1 / (2 + sqrt(2.0)), e32 = 6 + sqrt(2.0), hd = h * d;
 
-    for (size_t i = 0; i < n; i++)
-        for (size_t j = 0; j < n; j++) rt->w[i * n + j] = (i == j) - hd * rt->jacobian[i * n + j];
-    if (lu_factor(rt->w, n, rt->pivots) != MODEL_OK) {
-        model_log_error(it->m, "Rosenbrock23: singular iteration matrix at t = %.17g, h = %g", t,
-                        h);
-        return MODEL_ERROR;
-    }
+    if (factor_w(it, t, h) != MODEL_OK) return MODEL_ERROR;
     for (size_t i = 0; i < n; i++) rt->k1[i] = rt->f0[i] + hd * rt->dfdt[i];
     lu_solve(rt->w, n, rt->pivots, rt->k1);
 
@@ -227,15 +269,41 @@ static int locate_event(Integrator *it, double t0, double t1, double *t_event) {
     return MODEL_OK;
 }
 
-/* Leaves the instance at the last accepted point and reports why the step was discarded. */
-static fmi2Status discard(Integrator *it, double t, const char *reason) {
+/* After an accepted Rosenbrock23 step whose error test allows the next step to be `growth` times
+ * as large; `limited`: the step was cut shorter than the error control asked for (by the
+ * communication point or solver.step).
+ * The error estimate of ode23s assumes the exact Jacobian: one that has become inaccurate makes
+ * the estimate too large, and the steps shrink to a crawl while every one of them passes (the
+ * error test never fails, so a Jacobian renewed only after rejected steps would be kept for
+ * ever: VehicleCVT took 27 steps per 10 ms communication step with its Jacobian of t = 0).  The
+ * step size controller settles where growth = 1, so a Jacobian from an earlier point is renewed
+ * when SLOW_STEPS steps with it could not grow by SLOW_GROWTH, counted across communication
+ * points; a step of full length that could grow by more than FAST_GROWTH shows that the
+ * Jacobian does not hold it back and resets the count (a step cut short has a small error
+ * whatever the Jacobian, and shows nothing). */
+static void jacobian_policy(RuntimeData *rt, double growth, int limited) {
+    if (rt->jacobian_age++ == 0 || (growth > FAST_GROWTH && !limited)) {
+        rt->slow_steps = 0;
+    } else if (growth < SLOW_GROWTH && ++rt->slow_steps >= SLOW_STEPS) {
+        rt->jacobian_valid = 0;
+        rt->slow_steps = 0;
+    }
+}
+
+/* Leaves the instance at the last accepted point and reports why the step was discarded, in one
+ * message with status fmi2Discard: the integrator's reason and the model error kept while it was
+ * quiet (which variable is not finite, which block failed, at which time), if there was one. */
+static fmi2Status discard(Integrator *it, double t, double h, const char *reason) {
     ModelInstance *m = it->m;
-    memcpy(m->r, it->rt->r_saved, MODEL.n_reals * sizeof(double));
+    RuntimeData *rt = it->rt;
+    memcpy(m->r, rt->r_saved, MODEL.n_reals * sizeof(double));
     m->time = t;
     m->needs_evaluation = 1; /* indicators and conditions are re-evaluated on demand */
-    flush_quiet_message(m, fmi2Discard);
-    log_message(m, fmi2Discard, "logStatusError", "fmi2DoStep: step discarded at t = %.17g: %s",
-                t, reason);
+    rt->quiet = 0;
+    log_message(m, fmi2Discard, "logStatusError",
+                "fmi2DoStep: step discarded at t = %.17g (the step of h = %g from there failed): "
+                "%s%s%s", t, h, reason, rt->message[0] ? ": " : "", rt->message);
+    rt->message[0] = '\0';
     return fmi2Discard;
 }
 
@@ -260,17 +328,18 @@ fmi2Status do_step(ModelInstance *m, double t_start, double t_end) {
 
     m->mode = MODE_CONTINUOUS;
     double t = t_start;
-    int stalled_events = 0;
+    int stalled_events = 0, rejected_in_a_row = 0;
     read_start_point(&it);
 
     while (t < t_end) {
         const double h_min = 16 * DBL_EPSILON * fmax(fabs(t), 1.0);
-        double h, target;
+        double h, target, requested = 0;
         if (fixed_step) {
             target = (k >= n_steps) ? t_end : t_start + k * (t_end - t_start) / n_steps;
             h = target - t;
         } else {
             if (rt->h <= 0) rt->h = fmax(h_min, initial_step(&it, fmin(h_max, t_end - t_start)));
+            requested = rt->h;
             h = fmin(rt->h, h_max);
             /* no sliver of a step before t_end */
             if (1.1 * h >= t_end - t && t_end - t <= h_max) h = t_end - t;
@@ -279,16 +348,13 @@ fmi2Status do_step(ModelInstance *m, double t_start, double t_end) {
 
         /* try the step; model errors are expected now, and retried */
         double err = 0;
-        int status, fresh_jacobian = 0;
+        int status;
         rt->quiet = 1;
         rt->message[0] = '\0';
         switch (method) {
         case SOLVER_ROSENBROCK23:
             status = MODEL_OK;
-            if (!rt->jacobian_valid) {
-                status = compute_jacobian(&it, t);
-                fresh_jacobian = 1;
-            }
+            if (!rt->jacobian_valid) status = compute_jacobian(&it, t);
             if (status == MODEL_OK) status = rosenbrock23(&it, t, h, target, &err);
             break;
         case SOLVER_BS32_ADAPTIVE: status = bogacki_shampine(&it, t, h, target, &err); break;
@@ -298,28 +364,36 @@ fmi2Status do_step(ModelInstance *m, double t_start, double t_end) {
 
         if (status != MODEL_OK || err > 1) {
             rt->quiet = 0;
-            if (fixed_step) return discard(&it, t, "the model cannot be evaluated");
+            rt->count.rejected++;
+            if (fixed_step) return discard(&it, t, h, "the model cannot be evaluated");
             memcpy(m->r, rt->r_saved, MODEL.n_reals * sizeof(double));
             if (status != MODEL_OK) {
                 rt->h = 0.25 * h;
                 rt->jacobian_valid = 0;
-            } else if (method == SOLVER_ROSENBROCK23 && !fresh_jacobian) {
-                rt->jacobian_valid = 0; /* retry with a new Jacobian first */
             } else {
                 rt->h = h * fmax(0.2, 0.8 / cbrt(err));
+                /* the second rejection in a row with a Jacobian from an earlier point: it may be
+                 * what fails (a W-method with a poor Jacobian loses its stability) */
+                if (method == SOLVER_ROSENBROCK23 && ++rejected_in_a_row >= 2 &&
+                    rt->jacobian_age > 0)
+                    rt->jacobian_valid = 0;
             }
             if (rt->h < h_min)
-                return discard(&it, t, status != MODEL_OK
+                return discard(&it, t, h, status != MODEL_OK
                                            ? "the model cannot be evaluated even with the "
                                              "smallest step"
                                            : "the error test fails even with the smallest step");
             continue;
         }
+        rejected_in_a_row = 0;
         if (!fixed_step) { /* a step cut short by t_end does not shrink the next one */
-            double grown = h * (err > 0 ? fmin(5.0, 0.8 / cbrt(err)) : 5.0);
-            rt->h = (target == t_end) ? fmax(grown, rt->h) : grown;
+            double growth = err > 0 ? fmin(5.0, 0.8 / cbrt(err)) : 5.0;
+            rt->h = (target == t_end) ? fmax(h * growth, rt->h) : h * growth;
+            if (method == SOLVER_ROSENBROCK23)
+                jacobian_policy(rt, growth, h < 0.9 * requested);
         }
 
+        rt->count.steps++;
         memcpy(rt->z1, m->z, MODEL.n_event_indicators * sizeof(double));
         if (!any_crossed(rt->z0, rt->z1)) {
             rt->quiet = 0;
@@ -333,11 +407,19 @@ fmi2Status do_step(ModelInstance *m, double t_start, double t_end) {
         double t_event;
         int located = locate_event(&it, t, target, &t_event);
         rt->quiet = 0;
-        if (located != MODEL_OK) return discard(&it, t, "the model cannot be evaluated");
+        if (located != MODEL_OK)
+            return discard(&it, t, target - t, "the model cannot be evaluated while locating a "
+                                               "state event");
         for (size_t i = 0; i < it.nx; i++) m->r[MODEL.state_vrs[i]] = rt->xt[i];
         m->time = t_event;
         log_info(m, "fmi2DoStep: state event at t = %.17g", t_event);
-        if (event_iteration(m) != MODEL_OK) return fmi2Error;
+        rt->count.events++;
+        if (event_iteration(m, NULL) != MODEL_OK) {
+            log_message(m, fmi2Error, "logStatusError",
+                        "fmi2DoStep: the event iteration at the state event at t = %.17g failed",
+                        t_event);
+            return fmi2Error;
+        }
 
         stalled_events = (t_event - t <= 1e3 * EVENT_TIME_TOLERANCE * fmax(1.0, fabs(t)))
                              ? stalled_events + 1 : 0;
@@ -353,5 +435,9 @@ fmi2Status do_step(ModelInstance *m, double t_start, double t_end) {
         read_start_point(&it);
     }
     m->time = t_end;
+    log_info(m, "fmi2DoStep: at t = %.17g: %lu steps, %lu rejected, %lu evaluations, %lu "
+             "Jacobians, %lu factorizations, %lu events since the start", t_end, rt->count.steps,
+             rt->count.rejected, rt->count.evaluations, rt->count.jacobians,
+             rt->count.factorizations, rt->count.events);
     return fmi2OK;
 }

@@ -68,6 +68,7 @@ static int check_finite(ModelInstance *m) {
 
 int evaluate_model(ModelInstance *m) {
     RuntimeData *rt = RUNTIME(m);
+    rt->count.evaluations++;
     if (rt->parameters_changed) {
         if (MODEL.calculate_parameters(m) != MODEL_OK) return MODEL_ERROR;
         rt->parameters_changed = 0;
@@ -135,11 +136,20 @@ int event_iteration_step(ModelInstance *m, int *changed, int *states_changed) {
     return MODEL_OK;
 }
 
-int event_iteration(ModelInstance *m) {
+int event_iteration(ModelInstance *m, int *changed_any) {
+    RuntimeData *rt = RUNTIME(m);
+    const size_t nz = MODEL.n_event_indicators;
+    memcpy(rt->rel_saved, m->rel, nz * sizeof(int));
+    int any = rt->parameters_changed;
     for (int k = 0; k < MAX_EVENT_ITERATIONS; k++) {
         int changed, states_changed;
         if (event_iteration_step(m, &changed, &states_changed) != MODEL_OK) return MODEL_ERROR;
-        if (!changed) return MODEL_OK;
+        any |= changed;
+        if (!changed) {
+            if (changed_any)
+                *changed_any = any || memcmp(rt->rel_saved, m->rel, nz * sizeof(int)) != 0;
+            return MODEL_OK;
+        }
     }
     model_log_error(m, "event iteration does not converge at t = %.17g (%d iterations)", m->time,
                     MAX_EVENT_ITERATIONS);

@@ -81,10 +81,15 @@ static fmi2Status update(ModelInstance *m) {
     int status;
     switch (m->fmi_state) {
     case STATE_INITIALIZATION_MODE: status = initialize_model(m); break;
-    case STATE_STEP_COMPLETE: /* new inputs or parameters at a communication point: an event */
-        status = event_iteration(m);
-        RUNTIME(m)->jacobian_valid = 0;
+    case STATE_STEP_COMPLETE: { /* new inputs or parameters at a communication point: an event */
+        /* Rosenbrock23 keeps its Jacobian across a change of continuous inputs (it is a
+         * W-method, and renews a Jacobian that has become inaccurate), not across a change of
+         * the dynamics */
+        int changed = 1;
+        status = event_iteration(m, &changed);
+        if (changed) RUNTIME(m)->jacobian_valid = 0;
         break;
+    }
     case STATE_EVENT_MODE:
         m->mode = MODE_EVENT;
         status = evaluate_model(m);
@@ -121,10 +126,15 @@ static void reset_instance(ModelInstance *m) {
     m->needs_evaluation = 1;
     rt->h = 0;
     rt->jacobian_valid = 0;
+    rt->jacobian_age = 0;
+    rt->slow_steps = 0;
+    rt->w_h = 0;
+    rt->w_factored = 0;
     rt->parameters_changed = 1;
     rt->states_changed = 0;
     rt->quiet = 0;
     rt->message[0] = '\0';
+    memset(&rt->count, 0, sizeof(rt->count));
     MODEL.set_start_values(m);
 }
 
@@ -164,7 +174,7 @@ static void allocate_blocks(ModelInstance *m) {
     rt->persistent_size = (2 * nr + nz + nx * nx + nx) * sizeof(double) +
                           (2 * ni + 2 * nb + nz + 2 * nc) * sizeof(int);
     size_t scratch_size = (nn * (nn + 6) + 10 * nx + nx * nx + 2 * nz + nr) * sizeof(double) +
-                          (nx + nn) * sizeof(int) + rt->n_checked * sizeof(fmi2ValueReference);
+                          (nx + nn + nz) * sizeof(int) + rt->n_checked * sizeof(fmi2ValueReference);
     rt->persistent = cb->allocateMemory(1, rt->persistent_size);
     rt->scratch = cb->allocateMemory(1, scratch_size + 1);
     if (!rt->persistent || !rt->scratch) return;
@@ -194,6 +204,7 @@ static void allocate_blocks(ModelInstance *m) {
     rt->z1 = carve(&p, nz, sizeof(double));
     rt->r_saved = carve(&p, nr, sizeof(double));
     rt->pivots = carve(&p, nx, sizeof(int));
+    rt->rel_saved = carve(&p, nz, sizeof(int));
     rt->newton_pivots = carve(&p, nn, sizeof(int));
     rt->checked = carve(&p, rt->n_checked, sizeof(fmi2ValueReference));
     size_t k = 0;
@@ -300,9 +311,10 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     if (m->needs_evaluation && initialize_model(m) != MODEL_OK) return model_failed(m);
     /* consistent discrete variables; the first iteration sets pre_cond = cond, so a
      * when-clause fires at the start only if its condition changes during the iteration */
-    if (event_iteration(m) != MODEL_OK) return model_failed(m);
+    if (event_iteration(m, NULL) != MODEL_OK) return model_failed(m);
     rt->h = 0;
     rt->jacobian_valid = 0;
+    rt->w_h = 0;
     rt->states_changed = 0;
     m->fmi_state = m->type == fmi2ModelExchange ? STATE_EVENT_MODE : STATE_STEP_COMPLETE;
     return fmi2OK;
@@ -500,9 +512,9 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 typedef struct {
     unsigned int magic, guid_hash;
     size_t size; /* of header and data */
-    double time, tolerance, stop_time, h;
-    int type, fmi_state, mode, needs_evaluation, stop_time_defined, jacobian_valid,
-        parameters_changed, states_changed;
+    double time, tolerance, stop_time, h, w_h;
+    int type, fmi_state, mode, needs_evaluation, stop_time_defined, jacobian_valid, jacobian_age,
+        slow_steps, parameters_changed, states_changed;
 } FmuState;
 
 static unsigned int guid_hash(void) { /* FNV-1a: a state of another model is rejected */
@@ -536,12 +548,15 @@ static void save_state(const ModelInstance *m, FmuState *s) {
     s->tolerance = m->tolerance;
     s->stop_time = m->stop_time;
     s->h = rt->h;
+    s->w_h = rt->w_h;
     s->type = (int)m->type;
     s->fmi_state = m->fmi_state;
     s->mode = (int)m->mode;
     s->needs_evaluation = m->needs_evaluation;
     s->stop_time_defined = m->stop_time_defined;
     s->jacobian_valid = rt->jacobian_valid;
+    s->jacobian_age = rt->jacobian_age;
+    s->slow_steps = rt->slow_steps;
     s->parameters_changed = rt->parameters_changed;
     s->states_changed = rt->states_changed;
     memcpy(s + 1, rt->persistent, rt->persistent_size);
@@ -553,11 +568,15 @@ static void restore_state(ModelInstance *m, const FmuState *s) {
     m->tolerance = s->tolerance;
     m->stop_time = s->stop_time;
     rt->h = s->h;
+    rt->w_h = s->w_h;
+    rt->w_factored = 0; /* refactored from the restored Jacobian and w_h when needed */
     m->fmi_state = s->fmi_state;
     m->mode = (EvaluationMode)s->mode;
     m->needs_evaluation = s->needs_evaluation;
     m->stop_time_defined = s->stop_time_defined;
     rt->jacobian_valid = s->jacobian_valid;
+    rt->jacobian_age = s->jacobian_age;
+    rt->slow_steps = s->slow_steps;
     rt->parameters_changed = s->parameters_changed;
     rt->states_changed = s->states_changed;
     memcpy(rt->persistent, s + 1, rt->persistent_size);
@@ -822,7 +841,12 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                     currentCommunicationPoint, m->time);
         return fmi2Error;
     }
-    if (update(m) != fmi2OK) return fmi2Error;
+    if (update(m) != fmi2OK) {
+        log_message(m, fmi2Error, "logStatusError",
+                    "fmi2DoStep: the model cannot be evaluated at t = %.17g with the inputs and "
+                    "parameters set at this communication point", m->time);
+        return fmi2Error;
+    }
     fmi2Status status = do_step(m, m->time, currentCommunicationPoint + communicationStepSize);
     if (status == fmi2OK) return fmi2OK;
     if (status == fmi2Discard) {

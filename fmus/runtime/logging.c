@@ -4,11 +4,12 @@
  * and handed to the logger as the argument of "%s": the logger treats its message as a format
  * string, and a variable name or a number must never be read as one. */
 #include <stdio.h>
+#include <string.h>
 #include "runtime.h"
 
 static void log_va(ModelInstance *m, fmi2Status status, const char *category, const char *format,
                    va_list args) {
-    char buffer[1024];
+    char buffer[2048]; /* fmpy's logger proxy formats into 2048 characters too */
     vsnprintf(buffer, sizeof(buffer), format, args);
     m->callbacks->logger(m->callbacks->componentEnvironment, m->instance_name, status, category,
                          "%s", buffer);
@@ -27,19 +28,14 @@ void model_log_error(ModelInstance *m, const char *format, ...) {
     va_list args;
     va_start(args, format);
     if (rt->quiet) {
-        /* the integrator retries with a smaller step; keep the last message for its report */
-        vsnprintf(rt->message, sizeof(rt->message), format, args);
-        log_info(m, "%s (retrying with a smaller step)", rt->message);
+        /* The integrator may retry with a smaller step: keep the message for its report if the
+         * step is discarded, the first one of the try (the cause; what follows are its effects). */
+        char buffer[sizeof(rt->message)];
+        vsnprintf(buffer, sizeof(buffer), format, args);
+        if (rt->message[0] == '\0') memcpy(rt->message, buffer, sizeof(buffer));
+        log_info(m, "%s (the step is retried with a smaller one, or discarded)", buffer);
     } else {
         log_va(m, fmi2Error, "logError", format, args);
     }
     va_end(args);
-}
-
-void flush_quiet_message(ModelInstance *m, fmi2Status status) {
-    RuntimeData *rt = RUNTIME(m);
-    if (rt->message[0] != '\0') {
-        log_message(m, status, "logError", "%s", rt->message);
-        rt->message[0] = '\0';
-    }
 }

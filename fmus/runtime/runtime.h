@@ -42,6 +42,9 @@ typedef struct {
     /* --- saved in FMU states (see fmi2_api.c) --- */
     double h;                    /* next step size of the adaptive integrators; 0: estimate one */
     int jacobian_valid;          /* jacobian and dfdt may be reused by Rosenbrock23 */
+    int jacobian_age;            /* steps accepted with the current Jacobian */
+    int slow_steps;              /* steps with an old Jacobian that could not grow */
+    double w_h;                  /* the step w was (or is to be) factored for; 0: none */
     int parameters_changed;      /* a tunable parameter was set: calculate_parameters first */
     int states_changed;          /* a when-clause reinitialised a state in this event (ME) */
 
@@ -56,16 +59,30 @@ typedef struct {
     double *x0, *f0, *x1, *f1;   /* states and derivatives at the step start and end */
     double *xt, *ft;             /* a trial point and its derivatives */
     double *k1, *k2, *k3, *k4;   /* Runge-Kutta / Rosenbrock stages */
-    double *w;                   /* n_states x n_states, LU factors of I - h*d*J */
+    double *w;                   /* n_states x n_states, LU factors of I - w_h*d*J */
+    int w_factored;              /* w holds the factors for jacobian and w_h */
     double *z0, *z1;             /* event indicators at the step start and end */
     double *r_saved;             /* all Reals at the step start, restored after a failed try */
     int *pivots;                 /* row permutation of w */
+    int *rel_saved;              /* the relations before an event iteration */
     int *newton_pivots;          /* row permutation of the Newton Jacobian (in newton_work) */
     fmi2ValueReference *checked; /* Reals that must stay finite: states, derivatives, outputs */
     size_t n_checked;
 
+    /* Work counters since instantiation (not part of FMU states), logged under logInfo at the
+     * end of every fmi2DoStep: what the integrators cost. */
+    struct {
+        unsigned long evaluations;    /* evaluate_model calls (integrator, events, getters) */
+        unsigned long jacobians;      /* finite-difference Jacobians of Rosenbrock23 */
+        unsigned long factorizations; /* LU factorisations of W = I - w_h*d*J */
+        unsigned long steps;          /* accepted integration steps */
+        unsigned long rejected;       /* steps rejected by the error test or a model failure */
+        unsigned long events;         /* state events located inside fmi2DoStep */
+    } count;
+
     /* While the integrator tries a step, model errors are expected (it retries with a smaller
-     * step): they are kept here instead of being logged, and logged only if the step fails. */
+     * step): the first of a try is kept here instead of being logged (logInfo only), and
+     * becomes part of the message that reports a discarded step (cosimulation.c). */
     int quiet;
     char message[1024];
 } RuntimeData;
@@ -77,8 +94,6 @@ void log_message(ModelInstance *m, fmi2Status status, const char *category, cons
                  ...);
 #define log_info(m, ...) \
     do { if ((m)->logging_on) log_message((m), fmi2OK, "logInfo", __VA_ARGS__); } while (0)
-/* Logs (with this status) the model error kept while the integrator was quiet, if any. */
-void flush_quiet_message(ModelInstance *m, fmi2Status status);
 
 /* lu.c: dense LU factorisation with partial pivoting, in place, row major.  lu_factor returns
  * MODEL_ERROR if a pivot is zero or not finite. */
@@ -95,8 +110,10 @@ int initialize_model(ModelInstance *m);
  * the discrete variables and conditions); *changed is set if a discrete variable or a state
  * (reinit) changed, *states_changed if a state did. */
 int event_iteration_step(ModelInstance *m, int *changed, int *states_changed);
-/* Event iterations until no discrete variable changes (at most MAX_EVENT_ITERATIONS). */
-int event_iteration(ModelInstance *m);
+/* Event iterations until no discrete variable changes (at most MAX_EVENT_ITERATIONS).  If
+ * changed is not NULL, it tells whether the event changed the dynamics: a tunable parameter (set
+ * before), a relation, a discrete variable or a state (reinit). */
+int event_iteration(ModelInstance *m, int *changed);
 
 /* cosimulation.c */
 fmi2Status do_step(ModelInstance *m, double t_start, double t_end);
