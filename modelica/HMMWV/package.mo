@@ -22,6 +22,9 @@ shared by the subsystem FMU models and the whole-vehicle models.</li>
 the models exported as co-simulation FMUs (ports as in <code>architecture.md</code>).</li>
 <li><b>Vehicles</b>: <code>VehicleAT</code>, <code>VehicleCVT</code>: monolithic reference models.</li>
 <li><b>Examples</b>: models without inputs for checking (full-throttle runs, actuator step).</li>
+<li><b>Tests</b>: probe models with inputs and outputs that put one component between ideal
+sources and sensors (tyre, converter, engine on a dynamometer, idle with a load), for the test
+suite.</li>
 </ul>
 <p>Sign conventions: vehicle speed <code>v</code> &gt; 0 forward, grade &gt; 0 uphill, slip
 <code>lambda = (v - w R)/max(|v|, |w R|, v_eps)</code> (negative while driving), tyre force on the

@@ -20,6 +20,16 @@ partial model PartialVehicle "Engine with torque converter and driveline/chassis
   output Real w_prop(unit="rad/s") "Propeller-shaft (transmission output) speed";
   output Real tau_prop(unit="N.m") "Propeller-shaft torque";
   output Real ratio(unit="1") "Transmission ratio";
+  output Real E_engine(unit="J", start=0, fixed=true) "Engine brake work since t = 0";
+  output Real E_drag(unit="J", start=0, fixed=true) "Work done against aerodynamic drag";
+  output Real E_roll(unit="J", start=0, fixed=true) "Work done against rolling resistance";
+  output Real E_grade(unit="J", start=0, fixed=true) "Work done against the grade (potential energy gained)";
+  output Real E_converter(unit="J", start=0, fixed=true) "Energy dissipated in the torque converter";
+  output Real E_slip(unit="J", start=0, fixed=true) "Energy dissipated by tyre slip (both axles)";
+  output Real E_wheel(unit="J", start=0, fixed=true) "Energy dissipated by viscous wheel friction (both axles)";
+  output Real E_gears(unit="J", start=0, fixed=true)
+    "Energy lost in the gear trains: transmission, transfer case, final drives (0 with eta = 1)";
+  output Real E_losses(unit="J") "E_converter + E_slip + E_wheel + E_gears";
   HMMWV.Assemblies.EngineTorqueConverter engineTC "Engine and torque converter";
   HMMWV.Assemblies.DrivelineChassis chassis(surface=surface) "Driveline and chassis";
   HMMWV.Sensors.TorqueSensor turbineTorque "Turbine torque";
@@ -48,7 +58,31 @@ equation
   tau_turbine = turbineTorque.tau;
   w_prop = propSpeed.w;
   tau_prop = propTorque.tau;
+  der(E_engine) = tau_engine*w_engine;
+  der(E_drag) = chassis.body.F_aero*v;
+  der(E_roll) = chassis.body.F_roll*v;
+  der(E_grade) = chassis.body.F_grade*v;
+  der(E_converter) = engineTC.converter.P_loss;
+  der(E_slip) = chassis.axleFront.P_slip + chassis.axleRear.P_slip;
+  der(E_wheel) = chassis.axleFront.P_friction + chassis.axleRear.P_friction;
+  der(E_gears) = tau_turbine*w_turbine - chassis.axleFront.flange.tau*chassis.axleFront.w
+    - chassis.axleRear.flange.tau*chassis.axleRear.w;
+  E_losses = E_converter + E_slip + E_wheel + E_gears;
   annotation(Documentation(info="<html><p>Common part of <code>VehicleAT</code> and
 <code>VehicleCVT</code>: the transmission is connected between <code>turbineTorque.flange_b</code>
-and <code>propTorque.flange_a</code>, and the model extending this one sets <code>ratio</code>.</p></html>"));
+and <code>propTorque.flange_a</code>, and the model extending this one sets <code>ratio</code>.</p>
+<p><b>Energy flows</b> (outputs in J, integrated from t = 0, each from its own power, so that an
+energy audit compares independently computed terms):
+<code>E_engine</code> = brake work of the engine, <code>&int; T_e w_e dt</code> (the idle governor
+only changes the fuelling, so its effect is inside <code>T_e</code>; engine friction is inside the
+brake torque); <code>E_drag</code>, <code>E_roll</code>, <code>E_grade</code> = work against
+aerodynamic drag, rolling resistance and the grade, <code>&int; F v dt</code>;
+<code>E_converter</code> = <code>&int; (T_p w_p - T_t w_t) dt</code>, the fluid loss of the torque
+converter; <code>E_slip</code> = <code>&int; Fx (w R - v) dt</code> summed over both axles, the tyre
+slip loss; <code>E_wheel</code> = <code>&int; c w^2 dt</code>, the viscous wheel friction;
+<code>E_gears</code> = turbine power minus the power into the two axles, the loss of all gear trains
+(transmission, transfer case, final drives), zero with the default efficiencies of 1.
+Then <code>E_engine</code> = change of kinetic energy (vehicle, two axles, engine and pump) +
+<code>E_drag + E_roll + E_grade + E_losses</code>. The CVT actuators are driven by their own motors
+(electric energy from outside the driveline) and are not part of this balance.</p></html>"));
 end PartialVehicle;

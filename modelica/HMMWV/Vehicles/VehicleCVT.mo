@@ -14,6 +14,7 @@ equation
   r_driver = transmission.r_driver;
   r_driven = transmission.r_driven;
   annotation(Documentation(info="<html><p>EngineTC + CVT + Vehicle of the co-simulation in one
-model. States: those of <code>VehicleAT</code> without the gear, plus six actuator states. The
+model. States: those of <code>VehicleAT</code> (energy integrals included) without the gear,
+plus six actuator states. The
 torque converter stays in the driveline (the paper keeps it for both transmissions).</p></html>"));
 end VehicleCVT;

@@ -39,8 +39,9 @@ model PulleyActuator "One variable pulley: radius controller, motor controller, 
     J_add=J_m*n^2, theta_min=0, theta_max=(R_max - R_min)/c_R, theta_start=(R_max - R_start)/c_R)
     "Slider-crank linkage (17)-(20)";
   final parameter Real V_hold(unit="V") = R_a*linkage.G_link/(n*K_t) "Voltage holding the linkage against gravity";
+  final parameter Real K_ff(unit="V.s/m") = K_e*n/c_R "Back-EMF feedforward: motor voltage per m/s of radius rate";
   HMMWV.Components.CVT.MotorController motorController(Kp=Kp_M, Ki=Ki_M, V_max=V_max, sign_plant=-1,
-    x_start=-V_hold) "Inner loop";
+    x_start=-V_hold, K_ff=K_ff) "Inner loop";
 equation
   R = R_max - (linkage.y + l6/2)/(2*tan(alpha));
   R_rate = -linkage.y_rate/(2*tan(alpha));
@@ -62,7 +63,10 @@ V-groove of half angle 11 deg and one movable sheave the belt radius changes by
 voltage so a pulley at rest stays at rest.</p>
 <p>Gain units (Table 6 gives none): radius controller in 1/s (m/s of radius-rate demand per m
 of radius error) and dimensionless on the measured rate; motor controller in V.s/m and V/m on
-the radius-rate error. Settling (2 %) 0.32-0.41 s for small steps, 0.45-0.63 s for a ratio step
-3.10 -> 1.25, overshoot at most 4.3 %, simulated (<code>Examples.CVTActuatorStep</code>). See <code>RadiusController</code> and <code>MotorController</code>.</p>
+the radius-rate error, plus a back-emf feedforward <code>K_ff = K_e n/c_R</code> (V per m/s of
+radius rate) on the rate demand. Settling (2 %) 0.05 s for a small step, 0.12-0.17 s for the
+radii and 0.15 s for the ratio in the step 3.10 -> 1.25, no overshoot, so the end stops are not
+reached when the wanted radius is at the end of its range (simulated,
+<code>Examples.CVTActuatorStep</code>). See <code>RadiusController</code> and <code>MotorController</code>.</p>
 </html>"));
 end PulleyActuator;

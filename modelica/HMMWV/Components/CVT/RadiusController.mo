@@ -25,8 +25,9 @@ driver, 0.22 m/s on the driven pulley), so large ratio changes slew at a constan
 of winding up the motor controller.</p>
 <p>With an ideal rate loop this gives the radius bandwidth <code>Kp/(1 + Kd)</code> = 75 rad/s. The
 integral action comes from the motor controller. Settling (2 %) of the whole cascade,
-simulated in <code>Examples.CVTActuatorStep</code>: 0.32-0.41 s for small radius steps, 0.45-0.63 s
-for the step 3.10 -> 1.25 of the ratio (the ratio itself within 2 % after 0.39 s), overshoot at
-most 4.3 %, armature voltage at most 10.3 V (the 24 V limit is not reached).</p>
+simulated in <code>Examples.CVTActuatorStep</code>: 0.05 s for a small step of the stroke
+(0.5 -> 0.48), 0.12-0.17 s for the radii and 0.15 s for the ratio in the step 3.10 -> 1.25,
+no overshoot (below 0.01 %); the armature voltage reaches the 24 V limit for about 4 ms at the
+start of the large step (back-emf feedforward in <code>MotorController</code>).</p>
 </html>"));
 end RadiusController;

@@ -18,6 +18,8 @@ model Axle "Lumped axle (two wheels): inertia, viscous friction, Pacejka tyre (6
   HMMWV.Interfaces.RealOutput w(unit="rad/s", start=w_start, fixed=true) "Wheel speed";
   Real mu(unit="1") "Friction coefficient, eq. (7)";
   Real Fx(unit="N") "Longitudinal tyre force on the vehicle (positive = propulsive)";
+  Real P_slip(unit="W") "Power lost in the tyre contact by slip, Fx (w R - v) (>= 0)";
+  Real P_friction(unit="W") "Power lost in the viscous wheel friction, c_f w^2";
 equation
   flange.w = w;
   slip = HMMWV.Functions.wheelSlip(hub.v, w*R, v_eps);
@@ -25,6 +27,8 @@ equation
   Fx = -mu*Fz;
   J*der(w) = flange.tau - R*Fx - c_f*w;
   hub.f = -Fx;
+  P_slip = Fx*(w*R - hub.v);
+  P_friction = c_f*w^2;
   annotation(Documentation(info="<html>
 <p>Wheel dynamics (8): <code>J der(w) = tau - R Fx - c_f w</code>, slip (6) regularised
 (<code>Functions.wheelSlip</code>, <code>v_eps</code> = 0.1 m/s), friction (7)
@@ -34,6 +38,11 @@ physics is the same.</p>
 <p>Departure: (2) writes <code>2 mu F_Z</code> with axle loads, which doubles the traction. Here the
 two wheels of an axle are one lumped wheel (inertia 2 x 4.5 kg.m2, friction 2 x 0.10) carrying
 the whole axle load: <code>Fx = -mu Fz_axle</code>.</p>
+<p>Energy: the power into the axle, <code>flange.tau w</code>, goes into the wheel's kinetic
+energy, the viscous loss <code>P_friction = c_f w^2</code>, the slip loss
+<code>P_slip = Fx (w R - v)</code> (the rim moves faster than the hub while driving, slower while
+braking: with the slip of (6) and an odd mu it is never negative) and the tractive power
+<code>Fx v</code> delivered to the body.</p>
 <p>Near standstill the slip stiffness <code>dFx/dw</code> grows like <code>1/max(|v|, v_eps)</code>;
 the wheel mode is then fast (stiff, handled by the implicit solver), which is the price of a
 slip model without relaxation length.</p>

@@ -18,18 +18,21 @@ model TorqueConverter "Torque converter without lock-up, eqs. (13)-(15), with ov
   Real TR(unit="1") "Torque ratio";
   Real T_p(unit="N.m") "Pump torque (load on the engine)";
   Real T_t(unit="N.m") "Turbine torque (delivered to the transmission)";
+  Real P_loss(unit="W") "Power dissipated in the fluid, T_p w_p - T_t w_t";
 protected
   constant Real rpm = 60/(2*3.141592653589793) "rpm per rad/s";
 equation
   w_p = flange_a.w;
   w_t = flange_b.w;
-  SR = noEvent(if w_p >= w_t then w_t/max(w_p, w_eps) else w_p/max(w_t, w_eps));
+  SR = noEvent(if abs(w_p) >= abs(w_t) then w_t*sign(w_p)/max(abs(w_p), w_eps)
+    else w_p*sign(w_t)/max(abs(w_t), w_eps));
   K = HMMWV.Functions.interp1(SR, SR_tab, K_tab);
-  TR = noEvent(if w_p >= w_t then HMMWV.Functions.interp1(SR, SR_tab, TR_tab) else 1);
-  T_p = noEvent(if w_p >= w_t then (rpm*w_p)*abs(rpm*w_p)/K^2 else -(rpm*w_t)*abs(rpm*w_t)/K^2);
+  TR = noEvent(if abs(w_p) >= abs(w_t) then HMMWV.Functions.interp1(SR, SR_tab, TR_tab) else 1);
+  T_p = noEvent(if abs(w_p) >= abs(w_t) then (rpm*w_p)*abs(rpm*w_p)/K^2 else -(rpm*w_t)*abs(rpm*w_t)/K^2);
   T_t = TR*T_p;
   flange_a.tau = T_p;
   flange_b.tau = -T_t;
+  P_loss = T_p*w_p - T_t*w_t;
   annotation(Documentation(info="<html>
 <p>Eqs. (13)-(15): <code>SR = N_t/N_e</code>, <code>T_p = (N_e/K(SR))^2</code> with N in rpm and K
 in rpm/sqrt(N.m), <code>T_t = TR(SR) T_p</code>. K and TR are the design note's default curves
@@ -40,7 +43,17 @@ brakes the vehicle. Both branches give (almost) zero torque at <code>SR = 1</cod
 <code>K(1) = 1e5</code>; the residual step is <code>2 (N/1e5)^2</code>, about 2e-3 N.m at 3000 rpm,
 so the branch switch needs no event and is wrapped in <code>noEvent</code>. The speed-ratio
 denominators are floored at <code>w_eps</code> and the squares are written <code>N |N|</code>, so the
-model stays finite and odd at standstill and for negative speeds.</p>
+model stays finite at standstill. The faster member is the one with the larger <i>magnitude</i>
+of speed (and <code>SR</code> carries the sign of <code>w_t/w_p</code>), so the characteristic is odd:
+reversing both speeds reverses both torques. (A first version compared the signed speeds; with
+the pump turning backwards it gave zero or wrong-signed torques. Found by
+<code>tests/test_vehicle_components.py</code>; no forward-driving result changes.)
+Counter-rotation (<code>SR</code> &lt; 0, e.g. the vehicle rolling back with the engine turning
+forward) uses the table's end values at <code>SR = 0</code>: the stall capacity factor, and the stall
+torque ratio 2.2 while the pump is the faster member.</p>
+<p><code>P_loss = T_p w_p - T_t w_t</code> is the power the fluid dissipates (the converter is
+massless, so it stores none). It is <code>T_p w_p (1 - TR SR)</code> while the pump leads and
+<code>T_p (w_p - w_t)</code> in overrun, never negative for forward speeds.</p>
 <p>No lock-up clutch (the paper has none) and no turbine inertia (the turbine is massless so that
 the gearbox behind it need not carry an inertia state).</p>
 </html>"));
