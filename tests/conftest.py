@@ -1,4 +1,6 @@
-"""Shared fixtures: the exporter's test models built once per session."""
+"""Shared fixtures: the exporter's test models and the HMMWV library's probe models
+(modelica/HMMWV/Tests) built once per session; the paper's tables; the whole-vehicle
+full-throttle runs shared by several test files."""
 import os
 import sys
 
@@ -11,6 +13,11 @@ from fmus.build import build_fmu  # noqa: E402
 
 TEST_MODELS = os.path.join(ROOT, "tests", "models", "ExporterTests.mo")
 FMU_DIR = os.path.join(ROOT, "build", "fmus")
+LIBRARY = os.path.join(ROOT, "modelica", "HMMWV")
+# A verbatim copy of shared/data/paper-tables.toml (the paper's tables in SI units), so that the
+# suite runs where the shared folder is not mounted; test_vehicle_parameters checks the copy.
+PAPER_TABLES = os.path.join(ROOT, "tests", "data", "paper-tables.toml")
+SHARED_PAPER_TABLES = "/work/shared/data/paper-tables.toml"
 
 
 @pytest.fixture(scope="session")
@@ -26,3 +33,47 @@ def test_fmu(tmp_path_factory):
             built[name] = path
         return built[name]
     return build
+
+
+@pytest.fixture(scope="session")
+def probe_fmu(tmp_path_factory):
+    """build(name) -> path of the FMU of HMMWV.Tests.<name> (probe models), built once."""
+    built = {}
+    directory = tmp_path_factory.mktemp("probes")
+
+    def build(name):
+        if name not in built:
+            path = str(directory / f"{name}.fmu")
+            build_fmu(LIBRARY, "HMMWV.Tests." + name, path)
+            built[name] = path
+        return built[name]
+    return build
+
+
+def project_fmu(stem):
+    """Path of build/fmus/<stem>.fmu; skips the test when `make fmus` has not been run."""
+    path = os.path.join(FMU_DIR, stem + ".fmu")
+    if not os.path.exists(path):
+        pytest.skip(f"{path} missing: run `make fmus` first")
+    return path
+
+
+@pytest.fixture(scope="session")
+def paper_tables():
+    import tomllib
+    with open(PAPER_TABLES, "rb") as f:
+        return tomllib.load(f)
+
+
+@pytest.fixture(scope="session")
+def full_throttle():
+    """run(stem) -> the 100 s full-throttle Co-Simulation (10 ms) of build/fmus/<stem>.fmu,
+    run once per session (cosim.verification.run_full_throttle)."""
+    from cosim.verification import run_full_throttle
+    runs = {}
+
+    def run(stem):
+        if stem not in runs:
+            runs[stem] = run_full_throttle(project_fmu(stem))
+        return runs[stem]
+    return run
