@@ -4,6 +4,8 @@ Per FMU: the exporter's build time, the cost of one derivative evaluation (Model
 fmi2SetContinuousStates + fmi2GetDerivatives, timed in C by benchmarks/fmu_timing.c so that
 no importer's overhead is counted) and of one fmi2DoStep at 10 ms (Co-Simulation, default
 solver).  Targets from the exporter issue: build < 5 s, derivative evaluation < 2 us.
+Then (benchmarks/vehicle.py) the wall time of the 100 s full-throttle test with each
+whole-vehicle FMU, in Co-Simulation at 10 ms and in Model Exchange with CVode.
 """
 from __future__ import annotations
 
@@ -75,7 +77,8 @@ def main() -> int:
                 continue
             evaluation = "no states" if ns != ns else f"{ns / 1000:.3f}"
             print(f"{stem:<12} {build:9.2f} {evaluation:>17} {us:18.2f}")
-    from benchmarks import cosim
+    from benchmarks import cosim, vehicle
+    vehicle.main()
     cosim.main()
     return 0
 

@@ -1,0 +1,289 @@
+"""The paper's full-throttle verification test (section "Vehicle Model Verification", Figure 13)
+on the whole-vehicle FMUs: 100 % throttle from standstill for 100 s on flat dry tarmac.
+
+    python -m cosim.verification [--output-dir results] [--fmu-dir build/fmus]
+
+Runs VehicleAT.fmu and VehicleCVT.fmu as Co-Simulation slaves with fmpy's FMU2Slave at a 10 ms
+communication step (the FMUs' default integrator, `solver.method` 1) and writes
+
+    full-throttle-at.csv, full-throttle-cvt.csv   time series, SI units, header 'name [unit]'
+    full-throttle.png                             the panels of Figure 13, AT and CVT overlaid
+    full-throttle-summary.json                    top speed, times to 60/90/100 km/h, fuel,
+                                                  engine speed range, energy audit
+
+The energy audit compares the engine's brake work with the change of kinetic energy (computed
+here from the speeds and the Table 3 inertias) plus the integrated drag, rolling, grade and loss
+terms the FMUs output (E_* in J, each integrated from its own power in the model).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import shutil
+import sys
+import tempfile
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+from .results import atomic_write, write_csv, write_json
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+FMU_DIR = os.path.join(ROOT, "build", "fmus")
+RESULTS_DIR = os.path.join(ROOT, "results")
+
+DURATION = 100.0      # s, the paper's test
+STEP = 0.01           # s, the paper's fixed step, used here as the communication step
+KMH = 3.6             # km/h per m/s
+RPM = 30 / math.pi    # rpm per rad/s
+FUEL_DENSITY = 0.832  # kg/L (design note)
+SPEED_MARKS = (60.0, 90.0, 100.0)  # km/h
+
+# Table 3 and the design note: what the kinetic energy of the audit needs.
+MASS_PARAMETER = "chassis.m"
+WHEEL_INERTIA_PARAMETER = "chassis.J_wheel"   # per wheel; two per axle
+ENGINE_INERTIA_PARAMETERS = ("engineTC.Ie", "engineTC.Ip")
+
+# (FMU variable, unit): what is recorded, in this order, as CSV columns.
+SIGNALS = [
+    ("v", "m/s"), ("a", "m/s2"), ("x", "m"), ("w_front", "rad/s"), ("w_rear", "rad/s"),
+    ("slip_front", "1"), ("slip_rear", "1"), ("w_engine", "rad/s"), ("tau_engine", "N.m"),
+    ("w_turbine", "rad/s"), ("tau_turbine", "N.m"), ("w_prop", "rad/s"), ("tau_prop", "N.m"),
+    ("ratio", "1"), ("fuel_rate", "kg/s"), ("fuel_mass", "kg"),
+    ("E_engine", "J"), ("E_drag", "J"), ("E_roll", "J"), ("E_grade", "J"), ("E_converter", "J"),
+    ("E_slip", "J"), ("E_wheel", "J"), ("E_gears", "J"), ("E_losses", "J"),
+]
+EXTRA_SIGNALS = {
+    "VehicleAT": [("gear", "1")],
+    "VehicleCVT": [("ratio_ref", "1"), ("r_driver", "m"), ("r_driven", "m")],
+}
+TRANSMISSIONS = {"at": "VehicleAT", "cvt": "VehicleCVT"}
+
+
+def run_full_throttle(fmu: str, duration: float = DURATION, step: float = STEP,
+                      throttle: float = 1.0, surface: int = 1, grade: float = 0.0,
+                      start_values: dict = None) -> dict:
+    """Co-Simulation of a whole-vehicle FMU at constant throttle [0..1] from standstill.
+
+    Returns {name: array} of the recorded signals at every communication point (t = 0 included),
+    with 'time', plus 'parameters' {name: start value} of the mass and inertias the energy audit
+    needs."""
+    description = read_model_description(fmu)
+    variables = {v.name: v for v in description.modelVariables}
+    stem = description.modelName.split(".")[-1]
+    signals = SIGNALS + EXTRA_SIGNALS.get(stem, [])
+    missing = [name for name, _ in signals if name not in variables]
+    if missing:
+        raise ValueError(f"{fmu}: no variables {missing} (rebuild it with `make fmus`)")
+    directory = extract(fmu, unzipdir=tempfile.mkdtemp(prefix="verification-"))
+    slave = FMU2Slave(guid=description.guid, unzipDirectory=directory,
+                      modelIdentifier=description.coSimulation.modelIdentifier,
+                      instanceName=stem)
+    real = [variables[n].valueReference for n, _ in signals if variables[n].type == "Real"]
+    real_names = [n for n, _ in signals if variables[n].type == "Real"]
+    integer = [variables[n].valueReference for n, _ in signals if variables[n].type != "Real"]
+    integer_names = [n for n, _ in signals if variables[n].type != "Real"]
+    n_steps = int(round(duration / step))
+    data = np.empty((n_steps + 1, len(real) + len(integer)))
+    try:
+        slave.instantiate()
+        slave.setupExperiment(startTime=0.0)
+        slave.setReal([variables["throttle"].valueReference, variables["grade"].valueReference],
+                      [throttle, grade])
+        slave.setInteger([variables["surface"].valueReference], [surface])
+        for name, value in (start_values or {}).items():
+            if variables[name].type == "Real":
+                slave.setReal([variables[name].valueReference], [value])
+            else:
+                slave.setInteger([variables[name].valueReference], [int(value)])
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+
+        def sample(k):
+            data[k, :len(real)] = slave.getReal(real)
+            if integer:
+                data[k, len(real):] = slave.getInteger(integer)
+
+        sample(0)
+        for k in range(1, n_steps + 1):
+            slave.doStep(currentCommunicationPoint=(k - 1) * step, communicationStepSize=step)
+            sample(k)
+        slave.terminate()
+    finally:
+        try:
+            slave.freeInstance()
+        except Exception:  # noqa: BLE001 - an instance that failed to instantiate
+            pass
+        shutil.rmtree(directory, ignore_errors=True)
+    result = {name: data[:, i] for i, name in enumerate(real_names + integer_names)}
+    result["time"] = np.arange(n_steps + 1) * step
+    result["units"] = dict(signals)
+    result["parameters"] = {name: float(variables[name].start) for name in
+                            (MASS_PARAMETER, WHEEL_INERTIA_PARAMETER) + ENGINE_INERTIA_PARAMETERS}
+    return result
+
+
+def kinetic_energy(result: dict) -> np.ndarray:
+    """Kinetic energy [J] of body, the two lumped axles (2 wheels each) and engine + pump."""
+    p = result["parameters"]
+    axle = 2 * p[WHEEL_INERTIA_PARAMETER]
+    engine = sum(p[name] for name in ENGINE_INERTIA_PARAMETERS)
+    return (0.5 * p[MASS_PARAMETER] * result["v"] ** 2
+            + 0.5 * axle * (result["w_front"] ** 2 + result["w_rear"] ** 2)
+            + 0.5 * engine * result["w_engine"] ** 2)
+
+
+def energy_audit(result: dict) -> dict:
+    """Engine work against where it went; 'residual' = E_engine - (dKE + drag + roll + grade +
+    losses), 'relative' = the largest |residual| / E_engine over the run (after the first step)."""
+    d_kinetic = kinetic_energy(result) - kinetic_energy(result)[0]
+    sinks = d_kinetic + result["E_drag"] + result["E_roll"] + result["E_grade"] + result["E_losses"]
+    residual = result["E_engine"] - sinks
+    engine = result["E_engine"]
+    relative = float(np.max(np.abs(residual[1:]) / np.maximum(np.abs(engine[1:]), 1.0)))
+    final = {name: float(result[name][-1]) for name in
+             ("E_engine", "E_drag", "E_roll", "E_grade", "E_converter", "E_slip", "E_wheel",
+              "E_gears", "E_losses")}
+    final["kinetic_energy_change"] = float(d_kinetic[-1])
+    final["residual"] = float(residual[-1])
+    final["relative"] = relative
+    return final
+
+
+def time_to(result: dict, speed_kmh: float) -> float:
+    """First time [s] the vehicle speed reaches speed_kmh (linear between samples); NaN if never."""
+    v = result["v"] * KMH
+    above = np.nonzero(v >= speed_kmh)[0]
+    if len(above) == 0:
+        return float("nan")
+    k = above[0]
+    if k == 0:
+        return 0.0
+    t0, t1, v0, v1 = result["time"][k - 1], result["time"][k], v[k - 1], v[k]
+    return float(t0 + (speed_kmh - v0) * (t1 - t0) / (v1 - v0))
+
+
+def summarise(result: dict) -> dict:
+    after_1s = result["time"] >= 1.0
+    summary = {
+        "top_speed_kmh": float(np.max(result["v"]) * KMH),
+        "final_speed_kmh": float(result["v"][-1] * KMH),
+        "final_acceleration_m_s2": float(result["a"][-1]),
+        "times_to_kmh_s": {f"{mark:g}": time_to(result, mark) for mark in SPEED_MARKS},
+        "distance_m": float(result["x"][-1]),
+        "engine_speed_rpm": [float(np.min(result["w_engine"]) * RPM),
+                             float(np.max(result["w_engine"]) * RPM)],
+        "engine_speed_after_1s_rpm": [float(np.min(result["w_engine"][after_1s]) * RPM),
+                                      float(np.max(result["w_engine"][after_1s]) * RPM)],
+        "fuel_kg": float(result["fuel_mass"][-1]),
+        "fuel_l": float(result["fuel_mass"][-1] / FUEL_DENSITY),
+        "ratio_range": [float(np.min(result["ratio"])), float(np.max(result["ratio"]))],
+        "energy_audit": energy_audit(result),
+    }
+    if "gear" in result:
+        gear = result["gear"].astype(int)
+        shifts = np.nonzero(np.diff(gear))[0] + 1
+        summary["shifts"] = [{"time_s": float(result["time"][k]), "gear": int(gear[k]),
+                              "speed_kmh": float(result["v"][k] * KMH)} for k in shifts]
+    return summary
+
+
+def csv_columns(result: dict) -> dict:
+    """{name: (values, unit)} for cosim.results.write_csv; time first."""
+    columns = {"time": (result["time"].tolist(), "s")}
+    for name, unit in result["units"].items():
+        values = result[name]
+        columns[name] = ([int(v) for v in values] if name == "gear" else values.tolist(), unit)
+    return columns
+
+
+def _panels():
+    """(title, y label, {run: result} -> [(t, y, style suffix, label)]) of Figure 13."""
+    return [
+        ("Vehicle speed", "speed [km/h]", lambda r: [(r["v"] * KMH, "-", "")]),
+        ("Front wheel speed", "wheel speed [rad/s]", lambda r: [(r["w_front"], "-", "")]),
+        ("Rear wheel speed", "wheel speed [rad/s]", lambda r: [(r["w_rear"], "-", "")]),
+        ("Engine speed", "engine speed [rpm]", lambda r: [(r["w_engine"] * RPM, "-", "")]),
+        ("Engine torque", "engine torque [N m]", lambda r: [(r["tau_engine"], "-", "")]),
+        ("Transmission ratio", "ratio [-]",
+         lambda r: [(r["ratio"], "-", "")] + ([(r["ratio_ref"], ":", " wanted")]
+                                             if "ratio_ref" in r else [])),
+        ("Vehicle acceleration", "acceleration [m/s²]", lambda r: [(r["a"], "-", "")]),
+        ("Fuel consumed", "fuel [L]", lambda r: [(r["fuel_mass"] / FUEL_DENSITY, "-", "")]),
+    ]
+
+
+def plot(results: dict, summaries: dict, path: str) -> None:
+    """Figure 13's panels (speed, front/rear wheel speeds, engine speed and torque, ratio,
+    acceleration, fuel), one colour per transmission, written as PNG to `path`."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colors = {"at": "tab:blue", "cvt": "tab:red"}
+    fig, axes = plt.subplots(4, 2, figsize=(12, 13), sharex=True)
+    for ax, (title, ylabel, lines) in zip(axes.flat, _panels()):
+        for key, result in results.items():
+            for y, style, suffix in lines(result):
+                ax.plot(result["time"], y, style, color=colors.get(key), lw=1.0,
+                        label=f"{key.upper()}{suffix}")
+        ax.set_title(title)
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="best")
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    lines = []
+    for key, s in summaries.items():
+        t = s["times_to_kmh_s"]
+        lines.append(f"{key.upper()}: {s['final_speed_kmh']:.1f} km/h at {DURATION:g} s, "
+                     f"0-60/90/100 km/h {t['60']:.1f}/{t['90']:.1f}/{t['100']:.1f} s, "
+                     f"fuel {s['fuel_l']:.3f} L")
+    fig.suptitle("Full-throttle verification test (100 % throttle, flat dry tarmac), "
+                 "whole-vehicle FMUs, Co-Simulation at 10 ms\n" + "\n".join(lines), fontsize=10)
+    fig.tight_layout()
+    with atomic_write(path, "wb") as f:
+        fig.savefig(f, format="png", dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m cosim.verification", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--output-dir", default=RESULTS_DIR, help="where the files go (results/)")
+    parser.add_argument("--fmu-dir", default=FMU_DIR, help="where VehicleAT/VehicleCVT.fmu are")
+    parser.add_argument("--duration", type=float, default=DURATION, help="simulated time [s]")
+    args = parser.parse_args(argv)
+
+    results, summaries = {}, {}
+    for key, stem in TRANSMISSIONS.items():
+        fmu = os.path.join(args.fmu_dir, stem + ".fmu")
+        if not os.path.exists(fmu):
+            print(f"{fmu} is missing: run `make fmus` first", file=sys.stderr)
+            return 1
+        results[key] = run_full_throttle(fmu, duration=args.duration)
+        summaries[key] = summarise(results[key])
+    os.makedirs(args.output_dir, exist_ok=True)
+    for key, result in results.items():
+        write_csv(os.path.join(args.output_dir, f"full-throttle-{key}.csv"), csv_columns(result))
+    plot(results, summaries, os.path.join(args.output_dir, "full-throttle.png"))
+    write_json(os.path.join(args.output_dir, "full-throttle-summary.json"), summaries)
+
+    print(f"{'':4} {'v(end) [km/h]':>13} {'0-60 [s]':>8} {'0-90 [s]':>8} {'0-100 [s]':>9} "
+          f"{'engine [rpm]':>13} {'fuel [L]':>8} {'audit':>9}")
+    for key, s in summaries.items():
+        t = s["times_to_kmh_s"]
+        lo, hi = s["engine_speed_rpm"]
+        print(f"{key.upper():4} {s['final_speed_kmh']:13.1f} {t['60']:8.2f} {t['90']:8.2f} "
+              f"{t['100']:9.2f} {lo:6.0f}-{hi:<6.0f} {s['fuel_l']:8.3f} "
+              f"{s['energy_audit']['relative']:9.1e}")
+    print(f"wrote {', '.join(f'full-throttle-{k}.csv' for k in results)}, full-throttle.png, "
+          f"full-throttle-summary.json in {args.output_dir}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
