@@ -71,9 +71,10 @@ def translate(path: str, model_name: str) -> Translation:
     for name, expr in guesses:
         _require_parameters(model, roles, expr, f"start value of {name}", model.variables[name])
     dependencies = _dependencies(eval_steps, roles, model)
+    initial_dependencies = _initial_dependencies(eval_steps, init_steps, roles, model)
     identifier = model_identifier(model_name)
     xml_without_guid = model_description.render(model, roles, slots, identifier, "{GUID}",
-                                                dependencies)
+                                                dependencies, initial_dependencies)
     guid = "{" + str(uuid.UUID(hashlib.md5(xml_without_guid.encode()).hexdigest())) + "}"
     xml = xml_without_guid.replace("{GUID}", guid)
     model_c = codegen.print_model_c(
@@ -166,26 +167,30 @@ def _parameter_order(model: ir.FlatModel, roles: structure.Roles) -> list:
     return order
 
 
-def _dependencies(steps: list, roles: structure.Roles, model: ir.FlatModel) -> dict:
-    """For every unknown: the states and inputs it depends on (for ModelStructure)."""
-    deps: dict = {}
-    knowns = {n for n, k in roles.kind.items() if k in ("s", "i")}
+def _references(e, model: ir.FlatModel) -> set:
+    """Names of the variables expression e reads (der(x) as 'der(x)', pre(x) as x, whole arrays
+    passed to functions as their elements)."""
+    names = set()
+    for node in ir.walk(e):
+        if isinstance(node, (ir.Ref, ir.Pre)):
+            names.add(node.name)
+        elif isinstance(node, ir.Der):
+            names.add(structure.derivative_name(node.name))
+        elif isinstance(node, (ir.ArrayArg, ir.Element)) and node.base in model.arrays:
+            names.update(model.arrays[node.base][1])
+    return names
 
+
+def _propagate(steps: list, model: ir.FlatModel, knowns: set, deps: dict) -> dict:
+    """deps extended, in evaluation order, to every unknown the steps solve: the knowns it
+    depends on, directly or through other unknowns (one set for all unknowns of a block)."""
     def direct(e):
         found = set()
-        for node in ir.walk(e):
-            names = []
-            if isinstance(node, ir.Ref):
-                names = [node.name]
-            elif isinstance(node, ir.Der):
-                names = [structure.derivative_name(node.name)]
-            elif isinstance(node, (ir.ArrayArg, ir.Element)) and node.base in model.arrays:
-                names = model.arrays[node.base][1]
-            for n in names:
-                if n in knowns:
-                    found.add(n)
-                elif n in deps:
-                    found |= deps[n]
+        for n in _references(e, model):
+            if n in knowns:
+                found.add(n)
+            elif n in deps:
+                found |= deps[n]
         return found
 
     for step in steps:
@@ -197,6 +202,33 @@ def _dependencies(steps: list, roles: structure.Roles, model: ir.FlatModel) -> d
                 found |= direct(eq.residual)
             for n in step.tearing + [a.target for a in step.inner]:
                 deps[n] = found
+    return deps
+
+
+def _dependencies(steps: list, roles: structure.Roles, model: ir.FlatModel) -> dict:
+    """For every unknown: the states and inputs it depends on in continuous time (the Knowns of
+    ModelStructure/Outputs and Derivatives)."""
+    knowns = {n for n, k in roles.kind.items() if k in ("s", "i")}
+    deps = _propagate(steps, model, knowns, {})
     for s in roles.states:
         deps[s] = {s}
     return deps
+
+
+def _initial_dependencies(eval_steps: list, init_steps, roles: structure.Roles,
+                          model: ir.FlatModel) -> dict:
+    """For every initial unknown: the Knowns of initialization it depends on (inputs and the
+    variables with initial="exact": parameters, states with a fixed start value, discrete
+    variables, whose start values a user can set; model_description.initial_of says which)."""
+    knowns = {n for n, var in model.variables.items()
+              if model_description.initial_of(var, roles.kind[n], model) == "exact"
+              and roles.kind[n] != "k"} | {n for n, k in roles.kind.items() if k == "i"}
+    deps = {}
+    for n in _parameter_order(model, roles):   # calculated parameters, in dependency order
+        deps[n] = set().union(*[{r} if r in knowns else deps.get(r, set())
+                                for r in _references(model.variables[n].binding, model)])
+    for n, kind in roles.kind.items():   # start values computed from parameters
+        if kind in ("s", "x") and n not in knowns and model.variables[n].start is not None:
+            deps[n] = set().union(*[{r} if r in knowns else deps.get(r, set())
+                                    for r in _references(model.variables[n].start, model)])
+    return _propagate(init_steps if init_steps is not None else eval_steps, model, knowns, deps)

@@ -28,8 +28,10 @@ def _attributes(**attrs) -> str:
 
 
 def render(model: ir.FlatModel, roles: structure.Roles, slots: dict, identifier: str,
-           guid: str, dependencies: dict) -> str:
-    """The XML text.  slots: name -> codegen.VariableSlot (value references)."""
+           guid: str, dependencies: dict, initial_dependencies: dict) -> str:
+    """The XML text.  slots: name -> codegen.VariableSlot (value references); dependencies:
+    name -> the states and inputs it depends on in continuous time; initial_dependencies:
+    name -> the Knowns of initialization (inputs, initial="exact") it depends on."""
     from .build import SOLVER_METHOD, SOLVER_STEP
 
     entries = []   # (name, slot, attributes, type element text), in the order of the list
@@ -61,7 +63,7 @@ def render(model: ir.FlatModel, roles: structure.Roles, slots: dict, identifier:
                 type_attrs["unit"] = _derivative_unit(svar.unit)
             description = f"der({state})"
         else:
-            causality, variability, initial, start = _classify(var, kind)
+            causality, variability, initial, start = _classify(var, kind, model)
         if var is not None:
             if var.type == ir.REAL:
                 if var.unit:
@@ -133,10 +135,10 @@ def render(model: ir.FlatModel, roles: structure.Roles, slots: dict, identifier:
     outputs = [(k, e) for k, e in enumerate(entries, start=1) if e[2]["causality"] == "output"]
     derivatives = [(k, e) for k, e in enumerate(entries, start=1) if roles.kind.get(e[0]) == "d"]
 
-    def deps_attr(name, slot):
+    def deps_attr(name, slot, table=dependencies):
         if slot.type != ir.REAL or roles.kind.get(name) == "x":
             return ""   # discrete: depends on everything (attribute omitted)
-        found = dependencies.get(name, set())
+        found = table.get(name, set())
         return f' dependencies="{" ".join(str(index_of[d]) for d in sorted(found, key=index_of.get))}"'
 
     if outputs:
@@ -153,16 +155,39 @@ def render(model: ir.FlatModel, roles: structure.Roles, slots: dict, identifier:
                         or (roles.kind.get(e[0]) in ("s", "d") and e[2]["initial"] in ("approx", "calculated"))]
     if initial_unknowns:
         lines.append("    <InitialUnknowns>")
-        lines += [f'      <Unknown index="{k}"/>' for k, _ in initial_unknowns]
+        lines += [f'      <Unknown index="{k}"{deps_attr(e[0], e[1], initial_dependencies)}/>'
+                  for k, e in initial_unknowns]
         lines.append("    </InitialUnknowns>")
     lines.append("  </ModelStructure>")
     lines.append("</fmiModelDescription>")
     return "\n".join(lines) + "\n"
 
 
-def _classify(var: ir.Variable, kind: str):
+def initial_of(var: ir.Variable, kind: str, model: ir.FlatModel) -> str:
+    """The FMI 'initial' attribute of a model variable ('exact', 'approx', 'calculated'; None
+    for inputs).  A state is 'exact' when its constant start value is its initial value; with
+    initial equations, a state without fixed=true is solved for them ('approx': the start value
+    is the guess); a start value computed from parameters is 'calculated' (also for a discrete
+    variable)."""
+    constant_start = isinstance(var.start, ir.Const)
+    if kind == "i":
+        return None
+    if kind in ("k", "p"):
+        return "exact"
+    if kind == "x":   # discrete: its start value, unless that is computed from parameters
+        return "exact" if var.start is None or constant_start else "calculated"
+    if kind == "s":
+        free = bool(model.initial_equations) and var.fixed is not True
+        if free:
+            return "approx" if constant_start else "calculated"
+        return "exact" if constant_start else "calculated"
+    return "calculated"
+
+
+def _classify(var: ir.Variable, kind: str, model: ir.FlatModel):
     """(causality, variability, initial, start) for a model variable."""
     const_start = var.start.value if isinstance(var.start, ir.Const) else None
+    initial = initial_of(var, kind, model)
     continuous = "continuous" if var.type == ir.REAL else "discrete"
     if kind == "k":
         return "local", "constant", "exact", const_start
@@ -174,11 +199,11 @@ def _classify(var: ir.Variable, kind: str):
         return "input", continuous, None, const_start if const_start is not None else 0
     causality = "output" if var.causality == "output" else "local"
     if kind == "s":
-        if const_start is not None:
-            return causality, "continuous", "exact", const_start
-        return causality, "continuous", "calculated", None
+        return causality, "continuous", initial, const_start if initial != "calculated" else None
     if kind == "x":
-        return causality, "discrete", "exact", const_start if const_start is not None else 0
+        if initial == "calculated":
+            return causality, "discrete", initial, None
+        return causality, "discrete", initial, const_start if const_start is not None else 0
     return causality, continuous, "calculated", None
 
 

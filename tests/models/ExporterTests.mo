@@ -213,5 +213,27 @@ package ExporterTests "Small models with closed-form solutions, for testing the 
     y = x;
     annotation(Documentation(info = "<html><p>x = u (1 - exp(-t/T)) for a constant u.</p></html>"));
   end Driven;
+
+  model InitialDependencies "ModelStructure: initial unknowns and the Knowns they depend on"
+    parameter Real k = 2 "Rate";
+    parameter Real gain = 3 "Output gain";
+    parameter Real k2 = 2 * k "Calculated parameter";
+    parameter Real unused = 1 "Read by nothing";
+    input Real u "Input";
+    Real x(start = 1, fixed = true) "State with a fixed start value";
+    Real z(start = 0.5) "State in steady state at the start (initial equation)";
+    Real w(start = gain, fixed = true) "State whose start value is a parameter";
+    output Real y "gain x + z + w";
+  equation
+    der(x) = -k * x + u;
+    der(z) = k2 * (x - z);
+    der(w) = 0;
+    y = gain * x + z + w;
+  initial equation
+    der(z) = 0;
+    annotation(Documentation(info = "<html><p>At the start z = x (= 1), w = gain, y = gain x +
+x + gain. Initial unknowns: k2 (on k), z (on k and x), der(z) (on none), w (on gain), der(x) (on
+k, x, u), der(w) (on none), y (on gain, k, x).</p></html>"));
+  end InitialDependencies;
   annotation(Documentation(info = "<html><p>Test models of the exporter.</p></html>"));
 end ExporterTests;
