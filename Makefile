@@ -19,7 +19,7 @@ FMU_FILES := $(foreach m,$(FMU_MODELS),$(FMU_DIR)/$(firstword $(subst =, ,$(m)))
 class_of   = $(word 2,$(subst =, ,$(filter $(1)=%,$(FMU_MODELS))))
 EXPORTER   := $(wildcard fmus/*.py fmus/runtime/*.c fmus/runtime/*.h fmus/runtime/fmi2/*.h)
 
-.PHONY: all venv fmus run test bench clean
+.PHONY: all venv fmus run verify study test bench clean
 all: fmus
 
 venv: $(VENV)/.installed
@@ -40,6 +40,14 @@ $(FMU_DIR)/%.fmu: $(EXPORTER) $(VENV)/.installed
 
 run: fmus
 	$(PY) cosim/run.py --compare
+
+# The paper's full-throttle verification test (Figure 13) on the whole-vehicle FMUs.
+verify: fmus
+	$(PY) -m cosim.verification
+
+# Co-simulation against the monolithic reference for macro steps 0.001 ... 0.05 s.
+study: fmus
+	$(PY) cosim/run.py --study steps
 
 test: fmus
 	$(PY) -m pytest -q tests
