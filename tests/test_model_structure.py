@@ -10,7 +10,7 @@ import tempfile
 
 import pytest
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Model
+from fmpy.fmi2 import FMU2Model, fmi2Real
 
 from conftest import FMU_DIR
 
@@ -64,9 +64,11 @@ class Probe:
                 break
         self.model.enterContinuousTimeMode()
         if state is not None:
-            x = self.model.getContinuousStates()
+            n = len(self.states)
+            x = (fmi2Real * n)()
+            self.model.getContinuousStates(x, n)
             x[state] = value
-            self.model.setContinuousStates(x, len(x))
+            self.model.setContinuousStates(x, n)
         if input_ is not None:
             self._set(input_, value)
         return self.model.getReal([u.valueReference for u in unknowns])
@@ -82,8 +84,23 @@ def listed(unknowns):
     return [u for u in unknowns if u.dependencies is not None and u.variable.type == "Real"]
 
 
+def violations(unknowns, evaluate, perturbations):
+    """["<unknown> moves with <known>" for each unknown that moves with a Known it does not
+    list]: evaluate(**how) -> values of the unknowns; perturbations: [(known, how)], every one
+    of which the model must accept."""
+    assert perturbations
+    base = evaluate()
+    found = []
+    for known, how in perturbations:
+        values = evaluate(**how)
+        found += [f"{u.variable.name} moves with {known.name}"
+                  for u, a, b in zip(unknowns, base, values)
+                  if moved(a, b) and known not in u.dependencies]
+    return found
+
+
 def check_initial_unknowns(fmu):
-    """Returns (checked Knowns, [violations]) for the InitialUnknowns of `fmu`."""
+    """violations() of the InitialUnknowns of `fmu`, perturbing inputs and initial="exact"."""
     probe = Probe(fmu)
     try:
         unknowns = listed(probe.description.initialUnknowns)
@@ -92,45 +109,25 @@ def check_initial_unknowns(fmu):
                   if (v.causality == "input" or v.initial == "exact")
                   and v.variability != "constant" and v.name not in SOLVER_PARAMETERS
                   and v.type in ("Real", "Integer")]
-        base = probe.initial(variables)
-        violations, checked = [], 0
-        for known in knowns:
-            try:
-                values = probe.initial(variables, known, perturbed(known))
-            except Exception:  # noqa: BLE001 - a perturbation the model rejects says nothing
-                continue
-            checked += 1
-            for u, a, b in zip(unknowns, base, values):
-                if moved(a, b) and known not in u.dependencies:
-                    violations.append(f"{u.variable.name} moves with {known.name}")
-        return checked, violations
+        return violations(unknowns, lambda **how: probe.initial(variables, **how),
+                          [(k, dict(known=k, value=perturbed(k))) for k in knowns])
     finally:
         probe.close()
 
 
 def check_continuous_unknowns(fmu):
-    """Returns (checked Knowns, [violations]) for the Outputs and Derivatives of `fmu`."""
+    """violations() of the Outputs and Derivatives of `fmu`, perturbing states and inputs."""
     probe = Probe(fmu)
     try:
         unknowns = listed(probe.description.outputs + probe.description.derivatives)
         variables = [u.variable for u in unknowns]
-        base = probe.continuous(variables)
-        violations, checked = [], 0
         inputs = [v for v in probe.description.modelVariables
                   if v.causality == "input" and v.type == "Real"]
         perturbations = [(s, dict(state=i, value=perturbed(s)))
                          for i, s in enumerate(probe.states)]
         perturbations += [(v, dict(input_=v, value=perturbed(v))) for v in inputs]
-        for known, how in perturbations:
-            try:
-                values = probe.continuous(variables, **how)
-            except Exception:  # noqa: BLE001
-                continue
-            checked += 1
-            for u, a, b in zip(unknowns, base, values):
-                if moved(a, b) and known not in u.dependencies:
-                    violations.append(f"{u.variable.name} moves with {known.name}")
-        return checked, violations
+        return violations(unknowns, lambda **how: probe.continuous(variables, **how),
+                          perturbations)
     finally:
         probe.close()
 
@@ -168,16 +165,12 @@ def fmus():
 
 @pytest.mark.parametrize("fmu", fmus(), ids=lambda p: os.path.basename(p))
 def test_initial_unknowns_list_every_known_they_move_with(fmu):
-    checked, violations = check_initial_unknowns(fmu)
-    assert checked > 0
-    assert violations == []
+    assert check_initial_unknowns(fmu) == []
 
 
 @pytest.mark.parametrize("fmu", fmus(), ids=lambda p: os.path.basename(p))
 def test_outputs_and_derivatives_list_every_known_they_move_with(fmu):
-    checked, violations = check_continuous_unknowns(fmu)
-    assert checked > 0
-    assert violations == []
+    assert check_continuous_unknowns(fmu) == []
 
 
 def test_the_check_finds_a_missing_dependency(test_fmu, tmp_path):
@@ -195,5 +188,4 @@ def test_the_check_finds_a_missing_dependency(test_fmu, tmp_path):
                                     f'<Unknown index="{index_of_y}" dependencies="1 6"/>')
                 data = text.encode()
             zout.writestr(item, data)
-    checked, violations = check_initial_unknowns(str(broken))
-    assert violations == ["y moves with gain"]
+    assert check_initial_unknowns(str(broken)) == ["y moves with gain"]
