@@ -79,7 +79,9 @@ def translate(path: str, model_name: str) -> Translation:
     xml = xml_without_guid.replace("{GUID}", guid)
     model_c = codegen.print_model_c(
         c, guid, eval_steps, init_steps, _parameter_order(model, roles), guesses, max_block,
-        (slots[SOLVER_METHOD].vr, slots[SOLVER_STEP].vr))
+        (slots[SOLVER_METHOD].vr, slots[SOLVER_STEP].vr),
+        set(roles.states) - set().union(*[dependencies[structure.derivative_name(s)]
+                                          for s in roles.states]))
     return Translation(model, identifier, model_c, xml, slots)
 
 

@@ -35,6 +35,29 @@ def test_exponential_decay(test_fmu, interface, solver):
     assert np.all(r["twice_k"] == 4.0)
 
 
+@pytest.mark.parametrize("interface,solver", RUNS, ids=RUN_IDS)
+def test_quadratures_of_a_stiff_decay(test_fmu, interface, solver):
+    """States no derivative depends on (integrals, like a fuel mass or an energy flow) next to a
+    stiff one: X = (1 - exp(-k t))/k and E = (1 - exp(-2 k t))/(2 k) with k = 50 1/s."""
+    fmu = test_fmu("Quadrature")
+    step = 0.001 if solver in (3, 4) else 0.1   # the explicit fixed steps need k h < 2.5
+    r = simulate(fmu, interface, 1.0, step=step, solver=solver, output=["x", "X", "E"])
+    t, k = r["time"], 50.0
+    assert np.max(np.abs(r["x"] - np.exp(-k * t))) < 1e-5
+    assert np.max(np.abs(r["X"] - (1 - np.exp(-k * t)) / k)) < 1e-6
+    assert np.max(np.abs(r["E"] - (1 - np.exp(-2 * k * t)) / (2 * k))) < 1e-6
+
+
+def test_quadratures_solved_by_substitution_match_the_dense_solve(test_fmu):
+    """Rosenbrock23 solves for states with a zero Jacobian column (Quadrature) by substitution
+    after the LU solve of the others; the same model with those columns structurally present
+    (QuadratureDense) takes the dense solve: the two agree to rounding."""
+    runs = [simulate(test_fmu(name), "CS", 1.0, step=0.1, solver=1, output=["x", "X", "E"])
+            for name in ("Quadrature", "QuadratureDense")]
+    for name in ("x", "X", "E"):
+        assert np.max(np.abs(runs[0][name] - runs[1][name])) < 1e-12, name
+
+
 @pytest.mark.parametrize("interface", ["CS", "ME"])
 def test_changed_parameter_changes_dependent_parameter_and_solution(test_fmu, interface):
     r = simulate(test_fmu("Decay"), interface, 1.0, start_values={"k": 0.5},

@@ -97,11 +97,16 @@ static double initial_step(const Integrator *it, double h) {
     return (h * rh > 1) ? 1 / rh : h;
 }
 
-/* Forward differences df/dx and df/dt at the step start (x0, f0). */
+/* Forward differences df/dx and df/dt at the step start (x0, f0); the columns the model
+ * declares zero (MODEL.zero_jacobian_column) cost no evaluation. */
 static int compute_jacobian(Integrator *it, double t) {
     RuntimeData *rt = it->rt;
     size_t n = it->nx;
     for (size_t j = 0; j < n; j++) {
+        if (MODEL.zero_jacobian_column && MODEL.zero_jacobian_column[j]) {
+            for (size_t i = 0; i < n; i++) rt->jacobian[i * n + j] = 0;
+            continue;
+        }
         memcpy(rt->xt, rt->x0, n * sizeof(double));
         rt->xt[j] += sqrt(DBL_EPSILON) * fmax(fabs(rt->x0[j]), 1.0);
         double delta = rt->xt[j] - rt->x0[j];
@@ -134,10 +139,12 @@ static int factor_w(Integrator *it, double t, double h) {
     }
     if (rt->w_factored) return MODEL_OK;
     const double hd = rt->w_h / (2 + sqrt(2.0));
-    for (size_t i = 0; i < n; i++)
-        for (size_t j = 0; j < n; j++) rt->w[i * n + j] = (i == j) - hd * rt->jacobian[i * n + j];
+    const size_t nd = rt->n_dynamic;
+    for (size_t a = 0; a < nd; a++)
+        for (size_t b = 0; b < nd; b++)
+            rt->w[a * nd + b] = (a == b) - hd * rt->jacobian[rt->dynamic[a] * n + rt->dynamic[b]];
     rt->count.factorizations++;
-    if (lu_factor(rt->w, n, rt->pivots) != MODEL_OK) {
+    if (lu_factor(rt->w, nd, rt->pivots) != MODEL_OK) {
         rt->w_h = 0;
         model_log_error(it->m, "Rosenbrock23: singular iteration matrix at t = %.17g, h = %g", t,
                         h);
@@ -145,6 +152,24 @@ static int factor_w(Integrator *it, double t, double h) {
     }
     rt->w_factored = 1;
     return MODEL_OK;
+}
+
+/* Solves W k = b in place (k holds b on entry).  With the dynamic states D first and the
+ * quadratures Q (zero columns of J) last, W = [W_DD 0; -hd J_QD I]: k_D from the LU factors of
+ * W_DD, then k_Q = b_Q + hd J_QD k_D.  A model whose derivatives all depend on every state has
+ * D = all states, and this is the plain dense solve. */
+static void solve_w(RuntimeData *rt, size_t n, double *k) {
+    const size_t nd = rt->n_dynamic;
+    const double hd = rt->w_h / (2 + sqrt(2.0));
+    for (size_t a = 0; a < nd; a++) rt->w_rhs[a] = k[rt->dynamic[a]];
+    lu_solve(rt->w, nd, rt->pivots, rt->w_rhs);
+    for (size_t q = nd; q < n; q++) {
+        const double *row = rt->jacobian + rt->dynamic[q] * n;
+        double sum = 0;
+        for (size_t a = 0; a < nd; a++) sum += row[rt->dynamic[a]] * rt->w_rhs[a];
+        k[rt->dynamic[q]] += hd * sum;
+    }
+    for (size_t a = 0; a < nd; a++) k[rt->dynamic[a]] = rt->w_rhs[a];
 }
 
 /* One step of ode23s from (t, x0, f0) to t1 = t + h: x1, f1 and *err (the error test ratio). */
@@ -155,12 +180,12 @@ static int rosenbrock23(Integrator *it, double t, double h, double t1, double *e
 
     if (factor_w(it, t, h) != MODEL_OK) return MODEL_ERROR;
     for (size_t i = 0; i < n; i++) rt->k1[i] = rt->f0[i] + hd * rt->dfdt[i];
-    lu_solve(rt->w, n, rt->pivots, rt->k1);
+    solve_w(rt, n, rt->k1);
 
     for (size_t i = 0; i < n; i++) rt->xt[i] = rt->x0[i] + 0.5 * h * rt->k1[i];
     if (derivatives(it, t + 0.5 * h, rt->xt, rt->ft) != MODEL_OK) return MODEL_ERROR; /* F1 */
     for (size_t i = 0; i < n; i++) rt->k2[i] = rt->ft[i] - rt->k1[i];
-    lu_solve(rt->w, n, rt->pivots, rt->k2);
+    solve_w(rt, n, rt->k2);
     for (size_t i = 0; i < n; i++) {
         rt->k2[i] += rt->k1[i];
         rt->x1[i] = rt->x0[i] + h * rt->k2[i];
@@ -170,7 +195,7 @@ static int rosenbrock23(Integrator *it, double t, double h, double t1, double *e
     for (size_t i = 0; i < n; i++)
         rt->k3[i] = rt->f1[i] - e32 * (rt->k2[i] - rt->ft[i]) - 2 * (rt->k1[i] - rt->f0[i]) +
                     hd * rt->dfdt[i];
-    lu_solve(rt->w, n, rt->pivots, rt->k3);
+    solve_w(rt, n, rt->k3);
     for (size_t i = 0; i < n; i++) rt->k4[i] = h / 6 * (rt->k1[i] - 2 * rt->k2[i] + rt->k3[i]);
     *err = error_norm(it, rt->k4);
     return MODEL_OK;

@@ -173,8 +173,9 @@ static void allocate_blocks(ModelInstance *m) {
 
     rt->persistent_size = (2 * nr + nz + nx * nx + nx) * sizeof(double) +
                           (2 * ni + 2 * nb + nz + 2 * nc) * sizeof(int);
-    size_t scratch_size = (nn * (nn + 6) + 10 * nx + nx * nx + 2 * nz + nr) * sizeof(double) +
-                          (nx + nn + nz) * sizeof(int) + rt->n_checked * sizeof(fmi2ValueReference);
+    size_t scratch_size = (nn * (nn + 6) + 11 * nx + nx * nx + 2 * nz + nr) * sizeof(double) +
+                          (nx + nn + nz) * sizeof(int) + rt->n_checked * sizeof(fmi2ValueReference) +
+                          nx * sizeof(size_t);
     rt->persistent = cb->allocateMemory(1, rt->persistent_size);
     rt->scratch = cb->allocateMemory(1, scratch_size + 1);
     if (!rt->persistent || !rt->scratch) return;
@@ -200,6 +201,14 @@ static void allocate_blocks(ModelInstance *m) {
     for (size_t k = 0; k < sizeof(vectors) / sizeof(vectors[0]); k++)
         *vectors[k] = carve(&p, nx, sizeof(double));
     rt->w = carve(&p, nx * nx, sizeof(double));
+    rt->w_rhs = carve(&p, nx, sizeof(double));
+    rt->dynamic = carve(&p, nx, sizeof(size_t));
+    rt->n_dynamic = 0; /* the dynamic states first, then the quadratures */
+    for (size_t j = 0; j < nx; j++)
+        if (!MODEL.zero_jacobian_column || !MODEL.zero_jacobian_column[j])
+            rt->dynamic[rt->n_dynamic++] = j;
+    for (size_t j = 0, q = rt->n_dynamic; j < nx; j++)
+        if (MODEL.zero_jacobian_column && MODEL.zero_jacobian_column[j]) rt->dynamic[q++] = j;
     rt->z0 = carve(&p, nz, sizeof(double));
     rt->z1 = carve(&p, nz, sizeof(double));
     rt->r_saved = carve(&p, nr, sizeof(double));

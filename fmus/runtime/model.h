@@ -43,6 +43,9 @@ typedef struct {
     size_t n_states;                  /* continuous states */
     const fmi2ValueReference *state_vrs;      /* Real value reference of each state */
     const fmi2ValueReference *derivative_vrs; /* Real value reference of each derivative */
+    /* Per state: 1 if no derivative depends on it (a quadrature such as a fuel mass or an
+     * energy integral), so its column of df/dx is zero and is not computed; NULL: none is. */
+    const unsigned char *zero_jacobian_column;
     size_t n_event_indicators;        /* one per relation outside noEvent (size of z and rel) */
     size_t n_when_conditions;         /* size of cond and pre_cond */
     size_t max_block_size;            /* largest nonlinear block: size of the Newton workspace */

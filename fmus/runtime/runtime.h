@@ -59,8 +59,14 @@ typedef struct {
     double *x0, *f0, *x1, *f1;   /* states and derivatives at the step start and end */
     double *xt, *ft;             /* a trial point and its derivatives */
     double *k1, *k2, *k3, *k4;   /* Runge-Kutta / Rosenbrock stages */
-    double *w;                   /* n_states x n_states, LU factors of I - w_h*d*J */
+    double *w;                   /* LU factors of W = I - w_h*d*J restricted to the dynamic
+                                  * states (n_dynamic x n_dynamic, see solve_w in
+                                  * cosimulation.c) */
     int w_factored;              /* w holds the factors for jacobian and w_h */
+    size_t n_dynamic;            /* states with a nonzero column of df/dx */
+    size_t *dynamic;             /* n_states indices: those n_dynamic first, then the
+                                  * quadratures (states no derivative depends on) */
+    double *w_rhs;               /* n_dynamic: right-hand side and solution of a solve with w */
     double *z0, *z1;             /* event indicators at the step start and end */
     double *r_saved;             /* all Reals at the step start, restored after a failed try */
     int *pivots;                 /* row permutation of w */

@@ -214,6 +214,35 @@ package ExporterTests "Small models with closed-form solutions, for testing the 
     annotation(Documentation(info = "<html><p>x = u (1 - exp(-t/T)) for a constant u.</p></html>"));
   end Driven;
 
+  model Quadrature "A stiff decay and integrals of it that no derivative depends on"
+    parameter Real k = 50 "Decay rate (stiff against the 0.1 s communication step)";
+    Real x(start = 1, fixed = true) "Decaying state";
+    Real E(start = 0, fixed = true) "Integral of x^2";
+    Real X(start = 0, fixed = true) "Integral of x";
+  equation
+    der(x) = -k * x;
+    der(E) = x ^ 2;
+    der(X) = x;
+    annotation(Documentation(info = "<html><p>x = exp(-k t), X = (1 - exp(-k t))/k,
+E = (1 - exp(-2 k t))/(2 k). E and X are quadratures: their Jacobian columns are zero, and
+the Rosenbrock solver solves for them by substitution.</p></html>"));
+  end Quadrature;
+
+  model QuadratureDense "Quadrature with its integrals fed back through a zero gain"
+    parameter Real k = 50 "Decay rate";
+    parameter Real coupling = 0 "Gain of the feedback of E and X (0: the same solution)";
+    Real x(start = 1, fixed = true) "Decaying state";
+    Real E(start = 0, fixed = true) "Integral of x^2";
+    Real X(start = 0, fixed = true) "Integral of x";
+  equation
+    der(x) = -k * x + coupling * (E + X);
+    der(E) = x ^ 2;
+    der(X) = x;
+    annotation(Documentation(info = "<html><p>The same solution as Quadrature, but E and X
+are structurally in der(x): no Jacobian column is known to be zero, and the Rosenbrock solver
+takes the dense path.</p></html>"));
+  end QuadratureDense;
+
   model InitialDependencies "ModelStructure: initial unknowns and the Knowns they depend on"
     parameter Real k = 2 "Rate";
     parameter Real gain = 3 "Output gain";
