@@ -3,8 +3,10 @@ on the whole-vehicle FMUs: 100 % throttle from standstill for 100 s on flat dry 
 
     python -m cosim.verification [--output-dir results] [--fmu-dir build/fmus]
 
-Runs VehicleAT.fmu and VehicleCVT.fmu as Co-Simulation slaves with fmpy's FMU2Slave at a 10 ms
-communication step (the FMUs' default integrator, `solver.method` 1) and writes
+Runs the scenario `full-throttle` on the systems `at-monolithic` and `cvt-monolithic`
+(VehicleAT.fmu, VehicleCVT.fmu) with the co-simulation master at a 10 ms macro step (the FMUs'
+default integrator, `solver.method` 1), recording the signals of Figure 13 and the energy
+flows, and writes
 
     full-throttle-at.csv, full-throttle-cvt.csv   time series, SI units, header 'name [unit]'
     full-throttle.png                             the panels of Figure 13, AT and CVT overlaid
@@ -18,25 +20,22 @@ terms the FMUs output (E_* in J, each integrated from its own power in the model
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
-import shutil
 import sys
-import tempfile
 
 import numpy as np
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy import read_model_description
 
+from . import scenario as scenarios
+from .master import FMU_DIR, ROOT, CoSimulation, MasterError, load_systems
 from .results import atomic_write, write_csv, write_json
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(HERE)
-FMU_DIR = os.path.join(ROOT, "build", "fmus")
 RESULTS_DIR = os.path.join(ROOT, "results")
 
 DURATION = 100.0      # s, the paper's test
-STEP = 0.01           # s, the paper's fixed step, used here as the communication step
+STEP = 0.01           # s, the paper's fixed step, used here as the macro step
 KMH = 3.6             # km/h per m/s
 RPM = 30 / math.pi    # rpm per rad/s
 FUEL_DENSITY = 0.832  # kg/L (design note)
@@ -47,81 +46,37 @@ MASS_PARAMETER = "chassis.m"
 WHEEL_INERTIA_PARAMETER = "chassis.J_wheel"   # per wheel; two per axle
 ENGINE_INERTIA_PARAMETERS = ("engineTC.Ie", "engineTC.Ip")
 
-# (FMU variable, unit): what is recorded, in this order, as CSV columns.
-SIGNALS = [
-    ("v", "m/s"), ("a", "m/s2"), ("x", "m"), ("w_front", "rad/s"), ("w_rear", "rad/s"),
-    ("slip_front", "1"), ("slip_rear", "1"), ("w_engine", "rad/s"), ("tau_engine", "N.m"),
-    ("w_turbine", "rad/s"), ("tau_turbine", "N.m"), ("w_prop", "rad/s"), ("tau_prop", "N.m"),
-    ("ratio", "1"), ("fuel_rate", "kg/s"), ("fuel_mass", "kg"),
-    ("E_engine", "J"), ("E_drag", "J"), ("E_roll", "J"), ("E_grade", "J"), ("E_converter", "J"),
-    ("E_slip", "J"), ("E_wheel", "J"), ("E_gears", "J"), ("E_losses", "J"),
-]
-EXTRA_SIGNALS = {
-    "VehicleAT": [("gear", "1")],
-    "VehicleCVT": [("ratio_ref", "1"), ("r_driver", "m"), ("r_driven", "m")],
-}
-TRANSMISSIONS = {"at": "VehicleAT", "cvt": "VehicleCVT"}
+# Outputs of the whole-vehicle FMUs recorded, in this order, as CSV columns (units from the FMU).
+SIGNALS = ["v", "a", "x", "w_front", "w_rear", "slip_front", "slip_rear", "w_engine",
+           "tau_engine", "w_turbine", "tau_turbine", "w_prop", "tau_prop", "ratio", "fuel_rate",
+           "fuel_mass", "E_engine", "E_drag", "E_roll", "E_grade", "E_converter", "E_slip",
+           "E_wheel", "E_gears", "E_losses"]
+EXTRA_SIGNALS = {"at": ["gear"], "cvt": ["ratio_ref", "r_driver", "r_driven"]}
+TRANSMISSIONS = {"at": "VehicleAT", "cvt": "VehicleCVT"}   # FMU of each whole vehicle
 
 
-def run_full_throttle(fmu: str, duration: float = DURATION, step: float = STEP,
-                      throttle: float = 1.0, surface: int = 1, grade: float = 0.0,
-                      start_values: dict = None) -> dict:
-    """Co-Simulation of a whole-vehicle FMU at constant throttle [0..1] from standstill.
+def run_full_throttle(transmission: str, fmu_dir: str = FMU_DIR, duration: float = DURATION,
+                      step: float = STEP) -> dict:
+    """The scenario `full-throttle` (for `duration` s) on the whole-vehicle FMU of
+    `transmission` ('at' or 'cvt'), run by the master at the macro step `step`.
 
-    Returns {name: array} of the recorded signals at every communication point (t = 0 included),
-    with 'time', plus 'parameters' {name: start value} of the mass and inertias the energy audit
-    needs."""
-    description = read_model_description(fmu)
-    variables = {v.name: v for v in description.modelVariables}
-    stem = description.modelName.split(".")[-1]
-    signals = SIGNALS + EXTRA_SIGNALS.get(stem, [])
-    missing = [name for name, _ in signals if name not in variables]
-    if missing:
-        raise ValueError(f"{fmu}: no variables {missing} (rebuild it with `make fmus`)")
-    directory = extract(fmu, unzipdir=tempfile.mkdtemp(prefix="verification-"))
-    slave = FMU2Slave(guid=description.guid, unzipDirectory=directory,
-                      modelIdentifier=description.coSimulation.modelIdentifier,
-                      instanceName=stem)
-    real = [variables[n].valueReference for n, _ in signals if variables[n].type == "Real"]
-    real_names = [n for n, _ in signals if variables[n].type == "Real"]
-    integer = [variables[n].valueReference for n, _ in signals if variables[n].type != "Real"]
-    integer_names = [n for n, _ in signals if variables[n].type != "Real"]
-    n_steps = int(round(duration / step))
-    data = np.empty((n_steps + 1, len(real) + len(integer)))
-    try:
-        slave.instantiate()
-        slave.setupExperiment(startTime=0.0)
-        slave.setReal([variables["throttle"].valueReference, variables["grade"].valueReference],
-                      [throttle, grade])
-        slave.setInteger([variables["surface"].valueReference], [surface])
-        for name, value in (start_values or {}).items():
-            if variables[name].type == "Real":
-                slave.setReal([variables[name].valueReference], [value])
-            else:
-                slave.setInteger([variables[name].valueReference], [int(value)])
-        slave.enterInitializationMode()
-        slave.exitInitializationMode()
-
-        def sample(k):
-            data[k, :len(real)] = slave.getReal(real)
-            if integer:
-                data[k, len(real):] = slave.getInteger(integer)
-
-        sample(0)
-        for k in range(1, n_steps + 1):
-            slave.doStep(currentCommunicationPoint=(k - 1) * step, communicationStepSize=step)
-            sample(k)
-        slave.terminate()
-    finally:
-        try:
-            slave.freeInstance()
-        except Exception:  # noqa: BLE001 - an instance that failed to instantiate
-            pass
-        shutil.rmtree(directory, ignore_errors=True)
-    result = {name: data[:, i] for i, name in enumerate(real_names + integer_names)}
-    result["time"] = np.arange(n_steps + 1) * step
-    result["units"] = dict(signals)
-    result["parameters"] = {name: float(variables[name].start) for name in
+    Returns {name: array} of the recorded signals at every macro step (t = 0 included), with
+    'time' and 'throttle' [%], plus 'units' {name: unit} and 'parameters' {name: start value}
+    of the mass and inertias the energy audit needs.  Raises MasterError (a missing or failing
+    FMU, named)."""
+    monolithic = load_systems()[f"{transmission}-monolithic"]
+    names = SIGNALS + EXTRA_SIGNALS[transmission]
+    instance = monolithic.instances[0][0]
+    system = dataclasses.replace(monolithic, signals={n: f"{instance}.{n}" for n in names})
+    scenario = dataclasses.replace(scenarios.load("full-throttle"), duration=duration)
+    cosim = CoSimulation(system, fmu_dir=fmu_dir, step=step)
+    run = cosim.run(scenario)
+    units = cosim.units()
+    result = {name: run[name] for name in ["time", "throttle"] + names}
+    result["units"] = {name: units[name] for name in names}
+    fmu = os.path.join(fmu_dir, TRANSMISSIONS[transmission] + ".fmu")
+    start = {v.name: v.start for v in read_model_description(fmu).modelVariables}
+    result["parameters"] = {name: float(start[name]) for name in
                             (MASS_PARAMETER, WHEEL_INERTIA_PARAMETER) + ENGINE_INERTIA_PARAMETERS}
     return result
 
@@ -259,12 +214,12 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
 
     results, summaries = {}, {}
-    for key, stem in TRANSMISSIONS.items():
-        fmu = os.path.join(args.fmu_dir, stem + ".fmu")
-        if not os.path.exists(fmu):
-            print(f"{fmu} is missing: run `make fmus` first", file=sys.stderr)
+    for key in TRANSMISSIONS:
+        try:
+            results[key] = run_full_throttle(key, fmu_dir=args.fmu_dir, duration=args.duration)
+        except MasterError as exc:
+            print(f"error: {exc}", file=sys.stderr)
             return 1
-        results[key] = run_full_throttle(fmu, duration=args.duration)
         summaries[key] = summarise(results[key])
     os.makedirs(args.output_dir, exist_ok=True)
     for key, result in results.items():

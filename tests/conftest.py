@@ -67,13 +67,15 @@ def paper_tables():
 
 @pytest.fixture(scope="session")
 def full_throttle():
-    """run(stem) -> the 100 s full-throttle Co-Simulation (10 ms) of build/fmus/<stem>.fmu,
-    run once per session (cosim.verification.run_full_throttle)."""
-    from cosim.verification import run_full_throttle
+    """run(stem) -> the 100 s full-throttle run (10 ms) of build/fmus/<stem>.fmu, a
+    whole-vehicle FMU, run once per session (cosim.verification.run_full_throttle)."""
+    from cosim.verification import TRANSMISSIONS, run_full_throttle
     runs = {}
 
     def run(stem):
         if stem not in runs:
-            runs[stem] = run_full_throttle(project_fmu(stem))
+            project_fmu(stem)
+            transmission = next(k for k, v in TRANSMISSIONS.items() if v == stem)
+            runs[stem] = run_full_throttle(transmission, fmu_dir=FMU_DIR)
         return runs[stem]
     return run
