@@ -102,6 +102,9 @@ def markdown(summaries: list) -> str:
             diff = "–" if a is None or b is None or a == 0 else f"{100.0 * (b - a) / a:+.1f} %"
             row += f" {diff} |"
         lines.append(row)
+    if any(s[key] is None for key, *_ in ROWS for s in summaries):
+        lines += ["", "– : not reached in the run (the speed controller approaches its target "
+                  "from below), or no AT/CVT difference to give."]
     dips = [(s["run"], e) for s in summaries for e in s["shift_events"]]
     if dips:
         lines += ["", "| run | shift | at | speed drop | acceleration dip |", "|---|---|---|---|---|"]
