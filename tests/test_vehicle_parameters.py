@@ -189,3 +189,34 @@ def test_cvt_ratio_range_equals_the_at_spread(paper_tables):
     """The CVT covers the AT's first to sixth gear (Table 3 and the CVT range)."""
     ratios = paper_tables["table3_vehicle"]["gear_ratios"]
     assert paper_tables["cvt"]["ratio_range"] == [min(ratios), max(ratios)]
+
+
+ALL_FMUS = ["EngineTC", "ATGearbox", "CVT", "Vehicle", "VehicleAT", "VehicleCVT"]
+
+
+@pytest.mark.parametrize("stem", ALL_FMUS)
+def test_every_variable_has_a_description_and_every_real_a_unit(stem):
+    """What a user of the FMU sees: no variable without a description, no Real without a unit
+    (dimensionless ones say "1")."""
+    variables = read_model_description(project_fmu(stem)).modelVariables
+    assert [v.name for v in variables if not v.description] == []
+    assert [v.name for v in variables if v.type == "Real" and not v.unit] == []
+
+
+def test_every_class_of_the_library_is_documented():
+    """Every class declared in modelica/HMMWV (outside strings) has a Documentation
+    annotation: the files hold as many of them as class declarations."""
+    import glob
+    import re
+    from conftest import LIBRARY
+    header = re.compile(r"^\s*(?:(?:partial|encapsulated|replaceable)\s+)*"
+                        r"(?:model|block|connector|record|function|package|type|class)\s+\w+",
+                        re.M)
+    undocumented = {}
+    for path in sorted(glob.glob(os.path.join(LIBRARY, "**", "*.mo"), recursive=True)):
+        with open(path) as f:
+            code = re.sub(r'"(?:[^"\\]|\\.)*"', '""', f.read())   # the contents of strings
+        classes, documented = len(header.findall(code)), code.count("Documentation(")
+        if documented < classes:
+            undocumented[os.path.relpath(path, LIBRARY)] = (classes, documented)
+    assert undocumented == {}

@@ -20,7 +20,7 @@ model TorqueConverter "Torque converter without lock-up, eqs. (13)-(15), with ov
   Real T_t(unit="N.m") "Turbine torque (delivered to the transmission)";
   Real P_loss(unit="W") "Power dissipated in the fluid, T_p w_p - T_t w_t";
 protected
-  constant Real rpm = 60/(2*3.141592653589793) "rpm per rad/s";
+  constant Real rpm(unit="1") = 60/(2*3.141592653589793) "rpm per rad/s (a conversion factor between two units of angular speed)";
 equation
   w_p = flange_a.w;
   w_t = flange_b.w;
