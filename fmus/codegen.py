@@ -463,7 +463,9 @@ def print_model_c(c: CModel, guid: str, eval_steps: list, init_steps,
                       "static int initialize(ModelInstance *m) {",
                       "    int bad_subscript = 0;",
                       "    /* start values that depend on parameters (initial values of fixed "
-                      "states, guesses of the others) */"] + guesses
+                      "states, guesses of the others) */"] + guesses + \
+        (["    start_values_set(m); /* pre() during initialisation: the start values */"]
+         if guesses else [])
     if init is None:
         out += [_subscript_check("    ", "initial values"), "    return evaluate(m);", "}", ""]
     else:

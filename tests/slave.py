@@ -71,13 +71,16 @@ class Slave:
         """Steps to `stop` at the communication step h; inputs(t) -> {name: value} is applied
         at the start of each step (held over it). Returns {name: array} of the outputs after
         each step, with 'time' (the initial point included)."""
-        n = int(round((stop - self.time) / h))
+        start = self.time
+        n = int(round((stop - start) / h))
         record = {name: [self.get(name)] for name in outputs}
-        times = [self.time]
+        times = [start]
         for k in range(n):
             if inputs is not None:
                 self.set(inputs(self.time))
-            self.step(h)
+            # communication points start + k h, not a running sum (as libcosim and our master)
+            self.fmu.doStep(currentCommunicationPoint=self.time, communicationStepSize=h)
+            self.time = start + (k + 1) * h
             times.append(self.time)
             for name in outputs:
                 record[name].append(self.get(name))

@@ -58,6 +58,33 @@ def test_quadratures_solved_by_substitution_match_the_dense_solve(test_fmu):
         assert np.max(np.abs(runs[0][name] - runs[1][name])) < 1e-12, name
 
 
+@pytest.mark.parametrize("order", ["set before initialisation",
+                                   "read, then set, in initialisation mode"])
+def test_a_when_condition_true_at_the_start_does_not_fire(test_fmu, order):
+    """Modelica: during initialisation pre(n) is n's start value (here from a parameter), so a
+    condition true at the start is no rising edge; n changes at the first real rise (u falls
+    at 1 s and rises at 2 s).  Whatever the order of the importer's calls (libcosim reads the
+    outputs in initialisation mode before it sets the inputs)."""
+    from slave import Slave
+    fmu = test_fmu("WhenAtStart")
+    with Slave(fmu) as slave:
+        if order == "set before initialisation":   # Slave initialises; start again before it
+            slave.fmu.reset()
+            slave.fmu.setupExperiment(startTime=0.0)
+            slave.set({"u": 1.0})
+            slave.fmu.enterInitializationMode()
+        else:
+            slave.fmu.reset()
+            slave.fmu.setupExperiment(startTime=0.0)
+            slave.fmu.enterInitializationMode()
+            assert slave.get("n") == 3
+            slave.set({"u": 1.0})
+        slave.fmu.exitInitializationMode()
+        r = slave.run(3.0, 0.25, ["n"], lambda t: {"u": 0.0 if 1.0 <= t < 2.0 else 1.0})
+    assert list(r["n"][r["time"] <= 2.0]) == [3] * 9
+    assert list(r["n"][r["time"] > 2.0]) == [4] * 4
+
+
 @pytest.mark.parametrize("interface", ["CS", "ME"])
 def test_changed_parameter_changes_dependent_parameter_and_solution(test_fmu, interface):
     r = simulate(test_fmu("Decay"), interface, 1.0, start_values={"k": 0.5},

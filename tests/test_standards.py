@@ -33,9 +33,11 @@ def test_project_fmus_pass_fmpy_validation(fmu):
     assert validate_fmu(fmu) == []
 
 
-def run_libcosim(fmu, outputs, step, stop, start_values=None):
-    """Trajectories of `outputs` from libcosim at a fixed step: {name: array}, with 'time'."""
+def run_libcosim(fmu, outputs, step, stop, start_values=None, inputs=None):
+    """Trajectories of `outputs` from libcosim at a fixed step: {name: array}, with 'time'.
+    inputs(t) -> {name: value}: Real inputs set (overridden) for the step from t."""
     from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimManipulator import CosimManipulator
     from libcosimpy.CosimSlave import CosimLocalSlave
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -50,9 +52,14 @@ def run_libcosim(fmu, outputs, step, stop, start_values=None):
         execution.real_initial_value(index, vrs[name], value)
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer)
+    override = CosimManipulator.create_override()
+    execution.add_manipulator(override)
     values = {name: [] for name in outputs}
     steps = int(round(stop / step))
-    for _ in range(steps):
+    for k in range(steps):
+        if inputs is not None:
+            given = inputs(k * step)
+            override.slave_real_values(index, [vrs[n] for n in given], list(given.values()))
         execution.step(1)
         for name in outputs:
             values[name].append(observer.last_real_values(index, [vrs[name]])[0])
@@ -74,6 +81,40 @@ def test_libcosim_gives_the_same_result_as_fmpy(test_fmu, model, outputs, start_
     for name in outputs:
         reference = np.interp(theirs["time"], ours["time"], ours[name])
         assert np.allclose(theirs[name], reference, rtol=1e-9, atol=1e-12), name
+
+
+# Each project FMU: inputs set before initialisation, inputs(t) set at every communication
+# point (None: held), and what is compared.
+PROJECT_RUNS = {
+    "EngineTC": ({"throttle": 0.6, "w_turbine": 150.0}, None,
+                 ["w_engine", "tau_turbine", "fuel_mass"]),
+    "ATGearbox": ({"throttle": 0.5, "tau_in": 300.0}, lambda t: {"w_out": 12.0 * t},
+                  ["w_in", "tau_out", "ratio"]),
+    "CVT": ({"throttle": 0.8, "tau_in": 300.0, "w_out": 100.0}, None,
+            ["ratio", "r_driver", "w_in"]),
+    "Vehicle": ({"tau_prop": 1500.0, "grade": 0.02}, None, ["v", "w_front", "x"]),
+    "VehicleAT": ({"throttle": 1.0}, None, ["v", "w_engine", "fuel_mass"]),
+    "VehicleCVT": ({"throttle": 1.0}, None, ["v", "w_engine", "ratio"]),
+}
+
+
+@pytest.mark.parametrize("stem", sorted(PROJECT_RUNS))
+def test_project_fmus_give_the_same_result_in_libcosim_as_in_fmpy(stem):
+    """20 s at 10 ms communication steps in both importers (libcosim; fmpy's FMU2Slave), the
+    same inputs: the same numbers (the FMU does the integration, so only rounding may differ).
+    The two call their FMI functions in different orders (libcosim reads the outputs in
+    initialisation mode before it sets the start values, for one)."""
+    from slave import Slave
+    fmu = os.path.join(FMU_DIR, stem + ".fmu")
+    if not os.path.exists(fmu):
+        pytest.skip("run `make fmus` first")
+    start_values, inputs, outputs = PROJECT_RUNS[stem]
+    theirs = run_libcosim(fmu, outputs, 0.01, 20.0, start_values, inputs)
+    with Slave(fmu, start=start_values) as slave:
+        ours = slave.run(20.0, 0.01, outputs, inputs)
+    for name in outputs:
+        assert np.allclose(theirs[name], ours[name][1:], rtol=1e-9, atol=1e-12), name
+        assert np.ptp(theirs[name]) > 0, name   # the run did something
 
 
 @pytest.mark.parametrize("model", ["Decay", "Counter", "NonlinearLoop"])

@@ -90,11 +90,16 @@ static void save_discrete_pre(ModelInstance *m) {
     memcpy(m->pre_cond, m->cond, MODEL.n_when_conditions * sizeof(int));
 }
 
-int initialize_model(ModelInstance *m) {
-    /* pre() of a discrete variable during initialisation is its start value */
+void start_values_set(ModelInstance *m) {
     memcpy(m->pre_r, m->r, MODEL.n_reals * sizeof(double));
     memcpy(m->pre_i, m->i, MODEL.n_integers * sizeof(int));
     memcpy(m->pre_b, m->b, MODEL.n_booleans * sizeof(int));
+}
+
+int initialize_model(ModelInstance *m) {
+    /* pre() of a variable during initialisation is its start value (again in MODEL.initialize
+     * for start values computed from parameters) */
+    start_values_set(m);
     m->mode = MODE_EVENT;
     RUNTIME(m)->parameters_changed = 0;
     if (MODEL.calculate_parameters(m) != MODEL_OK || MODEL.initialize(m) != MODEL_OK ||

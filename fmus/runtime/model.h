@@ -69,7 +69,8 @@ typedef struct {
     int (*calculate_parameters)(ModelInstance *m);
     /* Solves the initialisation problem at m->time: states with fixed=true keep their start
      * values, the initial equations determine the others; all continuous variables, z, rel and
-     * cond are consistent on return.  Called with m->mode == MODE_EVENT. */
+     * cond are consistent on return.  Called with m->mode == MODE_EVENT.  A model with start
+     * values computed from parameters calls start_values_set() once they are set. */
     int (*initialize)(ModelInstance *m);
     /* From time, states, inputs, parameters and discrete variables: derivatives, algebraic
      * variables, outputs, event indicators z and when-conditions cond. */
@@ -108,6 +109,10 @@ struct ModelInstance {
 };
 
 /* ---- services of the runtime that the generated code calls ---- */
+
+/* In initialize(), after the start values that depend on parameters are set: during
+ * initialisation pre() of every variable is its start value. */
+void start_values_set(ModelInstance *m);
 
 /* Relations that generate events: k is the relation's index in z and rel. */
 int rel_gt(ModelInstance *m, size_t k, double lhs, double rhs);

@@ -243,6 +243,19 @@ are structurally in der(x): no Jacobian column is known to be zero, and the Rose
 takes the dense path.</p></html>"));
   end QuadratureDense;
 
+  model WhenAtStart "A when-condition already true at the start; a start value from a parameter"
+    parameter Integer n_start = 3 "Start value of n";
+    input Real u "Input";
+    Integer n(start = n_start, fixed = true) "Counts the rises of u above 0.5 after the start";
+  equation
+    when u > 0.5 and pre(n) >= n_start then
+      n = pre(n) + 1;
+    end when;
+    annotation(Documentation(info = "<html><p>With u = 1 from the start, n stays n_start (a
+when-clause is not activated by a condition that is true at the start: pre(n) = n_start there,
+so the condition is true from the start), until u falls and rises again.</p></html>"));
+  end WhenAtStart;
+
   model InitialDependencies "ModelStructure: initial unknowns and the Knowns they depend on"
     parameter Real k = 2 "Rate";
     parameter Real gain = 3 "Output gain";

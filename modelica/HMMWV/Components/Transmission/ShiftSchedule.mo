@@ -72,7 +72,10 @@ upshift), as in a real gearbox.</p>
 <code>pre(gear) == k</code>. Because each branch has its own condition, an event iteration can pass
 through several gears at once (e.g. a kick-down by two gears, or a lift-off upshift by two):
 after the first change the next branch's condition becomes true and fires in the next
-iteration. Only these ten relations generate state events.</p>
+iteration. Only these ten relations generate state events. As in any Modelica tool, a
+condition that is already true at the start is no rising edge: started at a speed above a shift
+line, the gearbox stays in <code>gear_start</code> until a line is crossed, so set
+<code>gear_start</code> to the gear for that speed.</p>
 <p><b>Shift transition</b>: the ratio moves from its value at the start of the shift
 (<code>r_from</code>, from <code>pre()</code> values, so a shift that interrupts a shift starts from
 where the ratio was) to the new gear's ratio along a C1 cubic ramp over <code>T_shift</code> = 0.4 s
