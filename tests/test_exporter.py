@@ -86,6 +86,13 @@ def test_a_when_condition_true_at_the_start_does_not_fire(test_fmu, order):
 
 
 @pytest.mark.parametrize("interface", ["CS", "ME"])
+def test_function_with_a_while_loop(test_fmu, interface):
+    r = simulate(test_fmu("WhileLoop"), interface, 1.0, output=["y", "exact"])
+    assert np.max(np.abs(r["y"] - np.sqrt(1 + 3 * r["time"]))) < 1e-12
+    assert np.max(np.abs(r["exact"] - np.sqrt(1 + 3 * r["time"]))) < 1e-15
+
+
+@pytest.mark.parametrize("interface", ["CS", "ME"])
 def test_changed_parameter_changes_dependent_parameter_and_solution(test_fmu, interface):
     r = simulate(test_fmu("Decay"), interface, 1.0, start_values={"k": 0.5},
                  output=["x", "twice_k"])

@@ -159,8 +159,8 @@ package ExporterTests "Small models with closed-form solutions, for testing the 
   protected
     Integer i "Segment";
   algorithm
-    // rumoca 0.10.2 rejects a while-loop inside an if-branch ("statement without a checked
-    // DAE owner"), so the segment search is a for-loop.
+    // rumoca 0.10.2 rejects a while-loop and an if-statement nested in each other ("statement
+    // without a checked DAE owner"), so the segment search is a for-loop.
     i := 1;
     for k in 1:size(xs, 1) - 1 loop
       if x > xs[k] then
@@ -176,6 +176,31 @@ package ExporterTests "Small models with closed-form solutions, for testing the 
     end if;
     annotation(Documentation(info = "<html><p>Piecewise linear.</p></html>"));
   end interpolate;
+
+  function newtonRoot "Square root by Newton's iteration: a while-loop"
+    input Real a "Radicand, > 0";
+    output Real r "sqrt(a) to 1e-14 relative";
+  protected
+    Integer n "Iterations";
+  algorithm
+    r := max(a, 1);
+    n := 0;
+    while abs(r * r - a) > 1e-14 * a and n < 100 loop
+      r := 0.5 * (r + a / r);
+      n := n + 1;
+    end while;
+    annotation(Documentation(info = "<html><p>Newton on r^2 = a from r = max(a, 1), which
+converges monotonically from above.</p></html>"));
+  end newtonRoot;
+
+  model WhileLoop "A function with a while-loop, against sqrt"
+    output Real y "sqrt(1 + 3 t) by Newton's iteration";
+    output Real exact "sqrt(1 + 3 t)";
+  equation
+    y = newtonRoot(1 + 3 * time);
+    exact = sqrt(1 + 3 * time);
+    annotation(Documentation(info = "<html><p>y = exact to 1e-12.</p></html>"));
+  end WhileLoop;
 
   model Table "A table function and a 2-D parameter table sliced by an Integer parameter"
     parameter Real xs[4] = {0, 1, 2, 3} "Abscissae";
