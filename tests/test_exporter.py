@@ -86,6 +86,19 @@ def test_a_when_condition_true_at_the_start_does_not_fire(test_fmu, order):
 
 
 @pytest.mark.parametrize("interface", ["CS", "ME"])
+def test_no_event_and_smooth_generate_no_events(test_fmu, interface):
+    from fmpy import read_model_description
+    fmu = test_fmu("NoEventSmooth")
+    assert read_model_description(fmu).numberOfEventIndicators == 1
+    r = simulate(fmu, interface, 2.0, step=0.05, output=["a", "b", "c"])
+    x = r["time"] - 0.98
+    assert np.allclose(r["a"], np.abs(x), atol=1e-9)
+    assert np.allclose(r["b"], np.maximum(x, 0) ** 2, atol=1e-9)
+    away = np.abs(x) > 1e-6      # ME output has the event instant twice, before and after
+    assert np.array_equal(r["c"][away], (x[away] > 0).astype(float))
+
+
+@pytest.mark.parametrize("interface", ["CS", "ME"])
 def test_function_with_a_while_loop(test_fmu, interface):
     r = simulate(test_fmu("WhileLoop"), interface, 1.0, output=["y", "exact"])
     assert np.max(np.abs(r["y"] - np.sqrt(1 + 3 * r["time"]))) < 1e-12

@@ -14,7 +14,8 @@ from fmpy.validation import validate_fmu
 from conftest import FMU_DIR
 
 TEST_MODELS = ["Decay", "MassSpringDamper", "LinearLoop", "NonlinearLoop", "Table", "Counter",
-               "Driven"]
+               "Driven", "Quadrature", "WhenAtStart", "WhileLoop", "NoEventSmooth",
+               "InitialDependencies"]
 PROJECT_FMUS = sorted(glob.glob(os.path.join(FMU_DIR, "*.fmu")))
 
 

@@ -202,6 +202,19 @@ converges monotonically from above.</p></html>"));
     annotation(Documentation(info = "<html><p>y = exact to 1e-12.</p></html>"));
   end WhileLoop;
 
+  model NoEventSmooth "Relations inside noEvent and smooth generate no events; one outside does"
+    Real x(start = -0.98, fixed = true) "t - 0.98";
+    output Real a "|x|, through noEvent";
+    output Real b "max(x, 0)^2, through smooth";
+    output Real c "1 once x > 0, with an event";
+  equation
+    der(x) = 1;
+    a = noEvent(if x > 0 then x else -x);
+    b = smooth(1, if x > 0 then x ^ 2 else 0);
+    c = if x > 0 then 1 else 0;
+    annotation(Documentation(info = "<html><p>One event indicator (for c).</p></html>"));
+  end NoEventSmooth;
+
   model Table "A table function and a 2-D parameter table sliced by an Integer parameter"
     parameter Real xs[4] = {0, 1, 2, 3} "Abscissae";
     parameter Real ys[2, 4] = {{0, 10, 5, 5}, {1, 2, 3, 4}} "Two rows of ordinates";
