@@ -159,9 +159,21 @@ def test_sources_are_complete(test_fmu):
 @pytest.mark.parametrize("model", ["NonlinearLoop", "Counter", "Table"])
 def test_generated_fmu_is_clean_under_valgrind(test_fmu, model, tmp_path):
     """instantiate -> simulate (ME and CS) -> free with generated code: no memory errors, no leaks."""
+    check_under_valgrind(test_fmu(model), tmp_path)
+
+
+@pytest.mark.parametrize("stem", ["VehicleAT", "VehicleCVT"])
+def test_whole_vehicle_fmus_are_clean_under_valgrind(stem, tmp_path):
+    """The same for the largest generated models (Newton blocks, table functions, events)."""
+    fmu = os.path.join(FMU_DIR, stem + ".fmu")
+    if not os.path.exists(fmu):
+        pytest.skip("run `make fmus` first")
+    check_under_valgrind(fmu, tmp_path)
+
+
+def check_under_valgrind(fmu, tmp_path):
     import subprocess
     from conftest import ROOT
-    fmu = test_fmu(model)
     unzipped = tmp_path / "fmu"
     with zipfile.ZipFile(fmu) as z:
         z.extractall(unzipped)
