@@ -220,3 +220,47 @@ def test_every_class_of_the_library_is_documented():
         if documented < classes:
             undocumented[os.path.relpath(path, LIBRARY)] = (classes, documented)
     assert undocumented == {}
+
+
+# The FMU ports of ../shared/design/architecture.md (name: unit; Integer outputs: None).
+DESIGN_PORTS = {
+    "EngineTC": ({"throttle": "1", "w_turbine": "rad/s"},
+                 {"tau_turbine": "N.m", "w_engine": "rad/s", "tau_engine": "N.m",
+                  "fuel_rate": "kg/s", "fuel_mass": "kg"}),
+    "ATGearbox": ({"tau_in": "N.m", "w_out": "rad/s", "throttle": "1"},
+                  {"w_in": "rad/s", "tau_out": "N.m", "gear": None, "ratio": "1"}),
+    "CVT": ({"tau_in": "N.m", "w_out": "rad/s", "throttle": "1"},
+            {"w_in": "rad/s", "tau_out": "N.m", "ratio": "1", "ratio_ref": "1",
+             "r_driver": "m", "r_driven": "m"}),
+    "Vehicle": ({"tau_prop": "N.m", "grade": "rad"},
+                {"w_prop": "rad/s", "v": "m/s", "a": "m/s2", "w_front": "rad/s",
+                 "w_rear": "rad/s", "slip_front": "1", "slip_rear": "1", "x": "m"}),
+}
+
+
+@pytest.mark.parametrize("stem", sorted(DESIGN_PORTS))
+def test_subsystem_ports_are_the_designs(stem):
+    """Exactly the inputs and outputs of the design's table, in SI units: what the master's
+    connections (cosim/systems.toml) and any other importer rely on."""
+    variables = read_model_description(project_fmu(stem)).modelVariables
+    inputs = {v.name: v.unit for v in variables if v.causality == "input"}
+    outputs = {v.name: v.unit if v.type == "Real" else None
+               for v in variables if v.causality == "output"}
+    assert (inputs, outputs) == DESIGN_PORTS[stem]
+
+
+@pytest.mark.parametrize("stem", ["VehicleAT", "VehicleCVT"])
+def test_whole_vehicle_ports_cover_the_subsystems(stem):
+    """The monolithic models take throttle and grade and give the outputs of the subsystems
+    they contain (the internal connections are not ports), with the same units."""
+    variables = read_model_description(project_fmu(stem)).modelVariables
+    inputs = {v.name: v.unit for v in variables if v.causality == "input"}
+    outputs = {v.name: v.unit if v.type == "Real" else None
+               for v in variables if v.causality == "output"}
+    assert inputs == {"throttle": "1", "grade": "rad"}
+    gearbox = "ATGearbox" if stem == "VehicleAT" else "CVT"
+    expected = {**DESIGN_PORTS["EngineTC"][1], **DESIGN_PORTS[gearbox][1],
+                **DESIGN_PORTS["Vehicle"][1]}
+    for internal in ("w_in", "tau_out"):   # the gearbox's shaft ports are connections inside
+        expected.pop(internal)
+    assert {k: outputs.get(k, "missing") for k in expected} == expected
