@@ -190,3 +190,24 @@ def check_under_valgrind(fmu, tmp_path):
         capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr
     assert "dostep" in result.stdout
+
+
+@pytest.mark.parametrize("stem", ["VehicleAT", "VehicleCVT"])
+def test_whole_vehicle_rollback_is_bit_identical(stem):
+    """A master rolling back: the FMU state saved at 5 s and restored after 1 s more gives the
+    same second the same way, bit for bit (integrator memory, Jacobian and W included)."""
+    from slave import Slave
+    fmu = os.path.join(FMU_DIR, stem + ".fmu")
+    if not os.path.exists(fmu):
+        pytest.skip("run `make fmus` first")
+    outputs = ["v", "w_engine", "fuel_mass", "ratio", "E_losses"]
+    with Slave(fmu, start={"throttle": 1.0}) as slave:
+        slave.run(5.0, 0.01, [])
+        state = slave.fmu.getFMUstate()
+        first = slave.run(6.0, 0.01, outputs)
+        slave.fmu.setFMUstate(state)
+        slave.time = 5.0
+        again = slave.run(6.0, 0.01, outputs)
+        slave.fmu.freeFMUstate(state)
+    for name in outputs:
+        assert np.array_equal(first[name], again[name]), name
