@@ -48,14 +48,21 @@ def plot_runs(runs: dict, path: str, title: str) -> None:
     for (label, result), color in zip(runs.items(), COLORS):
         for ax, (_, _, draw) in zip(axes.flat, PANELS):
             draw(ax, result["time"], result, label, color)
-    for ax, (name, ylabel, _) in zip(axes.flat, PANELS):
+    save_panels(fig, axes, [(name, ylabel) for name, ylabel, _ in PANELS], title, path)
+
+
+def save_panels(fig, axes, labels, title, path, legend_size=7, title_size=None) -> None:
+    """Finishes a figure of time-series panels and writes it as PNG to `path` (atomically):
+    labels [(title, y label)] in the order of axes.flat, grids, legends, the time axis on the
+    bottom row, the figure's title."""
+    for ax, (name, ylabel) in zip(axes.flat, labels):
         ax.set_title(name)
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7, loc="best")
+        ax.legend(fontsize=legend_size, loc="best")
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
-    fig.suptitle(title)
+    fig.suptitle(title, fontsize=title_size)
     fig.tight_layout()
     with atomic_write(path, "wb") as f:
         fig.savefig(f, format="png", dpi=110)

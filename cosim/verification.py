@@ -30,7 +30,7 @@ from fmpy import read_model_description
 
 from . import scenario as scenarios
 from .master import FMU_DIR, ROOT, CoSimulation, MasterError, load_systems
-from .results import atomic_write, write_csv, write_json
+from .results import write_csv, write_json
 
 RESULTS_DIR = os.path.join(ROOT, "results")
 
@@ -174,35 +174,25 @@ def _panels():
 def plot(results: dict, summaries: dict, path: str) -> None:
     """Figure 13's panels (speed, front/rear wheel speeds, engine speed and torque, ratio,
     acceleration, fuel), one colour per transmission, written as PNG to `path`."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plots import plt, save_panels   # plots selects the Agg backend first
 
     colors = {"at": "tab:blue", "cvt": "tab:red"}
     fig, axes = plt.subplots(4, 2, figsize=(12, 13), sharex=True)
-    for ax, (title, ylabel, lines) in zip(axes.flat, _panels()):
+    for ax, (_, _, lines) in zip(axes.flat, _panels()):
         for key, result in results.items():
             for y, style, suffix in lines(result):
                 ax.plot(result["time"], y, style, color=colors.get(key), lw=1.0,
                         label=f"{key.upper()}{suffix}")
-        ax.set_title(title)
-        ax.set_ylabel(ylabel)
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, loc="best")
-    for ax in axes[-1]:
-        ax.set_xlabel("time [s]")
     lines = []
     for key, s in summaries.items():
         t = s["times_to_kmh_s"]
         lines.append(f"{key.upper()}: {s['final_speed_kmh']:.1f} km/h at {DURATION:g} s, "
                      f"0-60/90/100 km/h {t['60']:.1f}/{t['90']:.1f}/{t['100']:.1f} s, "
                      f"fuel {s['fuel_l']:.3f} L")
-    fig.suptitle("Full-throttle verification test (100 % throttle, flat dry tarmac), "
-                 "whole-vehicle FMUs, Co-Simulation at 10 ms\n" + "\n".join(lines), fontsize=10)
-    fig.tight_layout()
-    with atomic_write(path, "wb") as f:
-        fig.savefig(f, format="png", dpi=110)
-    plt.close(fig)
+    save_panels(fig, axes, [(title, ylabel) for title, ylabel, _ in _panels()],
+                "Full-throttle verification test (100 % throttle, flat dry tarmac), "
+                "whole-vehicle FMUs, Co-Simulation at 10 ms\n" + "\n".join(lines), path,
+                legend_size=8, title_size=10)
 
 
 def main(argv=None) -> int:

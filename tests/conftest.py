@@ -20,34 +20,30 @@ PAPER_TABLES = os.path.join(ROOT, "tests", "data", "paper-tables.toml")
 SHARED_PAPER_TABLES = "/work/shared/data/paper-tables.toml"
 
 
-@pytest.fixture(scope="session")
-def test_fmu(tmp_path_factory):
-    """build(name) -> path of the FMU of ExporterTests.<name>, built once per session."""
+def _builder(tmp_path_factory, folder, source, package):
+    """build(name) -> path of the FMU of <package>.<name> from `source`, built once."""
     built = {}
-    directory = tmp_path_factory.mktemp("fmus")
+    directory = tmp_path_factory.mktemp(folder)
 
     def build(name):
         if name not in built:
             path = str(directory / f"{name}.fmu")
-            build_fmu(TEST_MODELS, "ExporterTests." + name, path)
+            build_fmu(source, f"{package}.{name}", path)
             built[name] = path
         return built[name]
     return build
+
+
+@pytest.fixture(scope="session")
+def test_fmu(tmp_path_factory):
+    """build(name) -> path of the FMU of ExporterTests.<name>, built once per session."""
+    return _builder(tmp_path_factory, "fmus", TEST_MODELS, "ExporterTests")
 
 
 @pytest.fixture(scope="session")
 def probe_fmu(tmp_path_factory):
     """build(name) -> path of the FMU of HMMWV.Tests.<name> (probe models), built once."""
-    built = {}
-    directory = tmp_path_factory.mktemp("probes")
-
-    def build(name):
-        if name not in built:
-            path = str(directory / f"{name}.fmu")
-            build_fmu(LIBRARY, "HMMWV.Tests." + name, path)
-            built[name] = path
-        return built[name]
-    return build
+    return _builder(tmp_path_factory, "probes", LIBRARY, "HMMWV.Tests")
 
 
 def project_fmu(stem):
