@@ -1,16 +1,16 @@
 """Co-simulation figures for `make bench`: the speed-control test's wall time and real-time
 factor, the master's own overhead per macro step (trivial FMUs), and our master against
-libcosim on the same FMUs and step, measured side by side in one run."""
+libcosim (cosim/libcosim.py) on the same FMUs and step, measured side by side in one run - with
+the process free on all cores and pinned to one, because libcosim's cost depends on it."""
 from __future__ import annotations
 
 import os
 import tempfile
 import time
 
-from fmpy import read_model_description
-
+from cosim import libcosim
 from cosim import scenario as scenarios
-from cosim.master import FMU_DIR, ROOT, CoSimulation, System, load_systems
+from cosim.master import ROOT, CoSimulation, System, load_systems
 from fmus.build import build_fmu
 
 
@@ -38,30 +38,6 @@ def trivial_system(directory):
                   signals={"y": "c.y"})
 
 
-def libcosim_run(fmu_dir, system, step, steps, initial_reals=()):
-    """Wall time of libcosim stepping `system` (connections as in System)."""
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimSlave import CosimLocalSlave
-
-    log_output_level(CosimLogLevel.WARNING)
-    execution = CosimExecution.from_step_size(step_size=int(round(step * 1e9)))
-    index, vrs = {}, {}
-    for instance, stem in system.instances:
-        path = os.path.join(fmu_dir, stem + ".fmu")
-        index[instance] = execution.add_local_slave(CosimLocalSlave(fmu_path=path, instance_name=instance))
-        vrs[instance] = {v.name: v.valueReference for v in read_model_description(path).modelVariables}
-    for source, destination in system.connections:
-        (si, sv), (di, dv) = source.split(".", 1), destination.split(".", 1)
-        execution.connect_real_variables(index[si], vrs[si][sv], index[di], vrs[di][dv])
-    for port, value in initial_reals:
-        instance, variable = port.split(".", 1)
-        execution.real_initial_value(index[instance], vrs[instance][variable], value)
-    started = time.perf_counter()
-    execution.step(steps)
-    return time.perf_counter() - started
-
-
 def open_loop(duration, percent):
     return scenarios.parse({"duration": duration, "throttle": {"time": [0.0], "percent": [percent]}},
                            "<bench>", "bench")
@@ -74,14 +50,31 @@ def main():
         print(f"{transmission:<8} {h:8.3f} {wall:9.2f} {factor:12.0f} {loop:9.2f}")
     print("  target: >= 300x real time at 0.01 s")
 
+    # libcosim steps its FMUs on worker threads; waking them costs more when they sleep on
+    # another, idle core than when the process shares one core (or the machine is busy), so
+    # both comparisons are run: the process free to use every core, then pinned to one.
+    cores = os.sched_getaffinity(0)
+    for label, affinity in (("the process free on all cores (as usual)", cores),
+                            ("the process pinned to one core", {min(cores)})):
+        os.sched_setaffinity(0, affinity)
+        try:
+            compare_with_libcosim(label)
+        finally:
+            os.sched_setaffinity(0, cores)
+
+
+def compare_with_libcosim(label):
+    """Prints the master overhead (trivial FMUs) and the full-throttle AT co-simulation, ours
+    and libcosim's, measured one after the other in this process."""
     steps = 15000
     with tempfile.TemporaryDirectory() as work:
         system = trivial_system(work)
         cosim = CoSimulation(system, fmu_dir=work, step=0.01)
         cosim.run(open_loop(steps * 0.01, 0.0))
         ours = cosim.timing["steps_s"] / steps * 1e6
-        theirs = libcosim_run(work, system, 0.01, steps) / steps * 1e6
-    print(f"\nMaster overhead, three trivial FMUs, {steps} macro steps: "
+        theirs = libcosim.run(system, steps, 0.01, fmu_dir=work, record=False)[0] / steps * 1e6
+    print(f"\nOur master against libcosim, {label}:")
+    print(f"  master overhead, three trivial FMUs, {steps} macro steps: "
           f"{ours:.1f} us per macro step (target <= 10); libcosim {theirs:.1f} us")
 
     systems = load_systems()
@@ -92,10 +85,8 @@ def main():
     result = cosim.run(open_loop(duration, 100.0))
     ours_total = time.perf_counter() - started
     ours_loop = cosim.timing["steps_s"]
-    theirs = libcosim_run(FMU_DIR, at, h, int(round(duration / h)),
-                          [("engine.throttle", 1.0), ("transmission.throttle", 1.0)])
-    print(f"\nFull-throttle test, AT co-simulation, 100 s at 10 ms, same FMUs, one run:")
-    print(f"  our master: {ours_loop:.3f} s stepping ({ours_total:.3f} s with loading); "
-          f"libcosim: {theirs:.3f} s stepping; ratio ours/libcosim = {ours_loop / theirs:.2f} "
+    theirs, _ = libcosim.run(at, int(round(duration / h)), h, throttle=1.0, record=False)
+    print(f"  full-throttle AT co-simulation, 100 s at 10 ms: ours {ours_loop:.3f} s stepping "
+          f"({ours_total:.3f} s with loading, top speed {result['v'].max() * 3.6:.1f} km/h), "
+          f"libcosim {theirs:.3f} s; ratio ours/libcosim = {ours_loop / theirs:.2f} "
           "(target <= 0.5)")
-    print(f"  (top speed reached by our run: {result['v'].max() * 3.6:.1f} km/h)")

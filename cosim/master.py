@@ -384,7 +384,9 @@ class CoSimulation:
         record_integers = bool(self._integer_record[0])
         closed_loop = controller is not None
         throttle_inputs = self._throttle
-        target, percent_at = scenario.target_kmh, scenario.throttle_percent
+        target = scenario.target_kmh
+        # open loop: the throttle of every step, looked up before the loop
+        schedule = None if closed_loop else [scenario.throttle_percent(k * h) for k in range(n)]
         speed_buffer, speed_index = self._speed if self._speed else (None, 0)
         jacobi = self.order == "jacobi"
         for step in range(n):
@@ -394,7 +396,7 @@ class CoSimulation:
                 throttle = controller.update(reference - KMH * speed_buffer.output_values[speed_index])
             else:
                 reference = np.nan
-                throttle = percent_at(t)
+                throttle = schedule[step]
             for slave, k in throttle_inputs:
                 slave.input_values[k] = 0.01 * throttle
             if jacobi:

@@ -251,3 +251,23 @@ def test_missing_fmus_end_with_a_clear_message_and_no_results(tmp_path):
     assert result.returncode == 1
     assert "run `make fmus`" in result.stderr
     assert not (tmp_path / "out").exists() or not list((tmp_path / "out").iterdir())
+
+
+@needs_fmus
+@pytest.mark.parametrize("transmission", ["at", "cvt"])
+def test_jacobi_master_reproduces_libcosim(transmission):
+    """An independent master on the same coupled system: libcosim's fixed-step algorithm is
+    Jacobi, so ours in Jacobi order, throttle held at 100 %, must give its numbers over 10 s
+    (both exchange the same doubles; only the initial exchange is computed differently, which
+    leaves rounding-level differences) - and Gauss-Seidel must not (it is a different method)."""
+    import dataclasses
+    from cosim import libcosim
+    from cosim.master import load_systems
+    system = load_systems()[transmission]
+    scenario = dataclasses.replace(scenarios.load("full-throttle"), duration=10.0)
+    _, theirs = libcosim.run(system, 1000, 0.01, throttle=1.0)
+    jacobi = CoSimulation(system, step=0.01, order="jacobi").run(scenario)
+    seidel = CoSimulation(system, step=0.01).run(scenario)
+    for name, scale in (("v", 1e-8), ("w_engine", 1e-6), ("fuel_mass", 1e-10)):
+        assert np.max(np.abs(jacobi[name][1:] - theirs[name])) < scale, name
+    assert np.max(np.abs(seidel["v"][1:] - theirs["v"])) > 1e-3
