@@ -117,3 +117,13 @@ def test_nan_derivative_is_an_error_naming_the_variable(test_fmu, interface):
 def test_newton_failure_is_an_error_naming_the_unknown(test_fmu, interface):
     log = run_with_log(test_fmu("Faults"), interface, {"fault": 2})
     assert "z" in log and "block" in log
+
+
+def test_unstable_fixed_step_is_discarded_with_a_hint(test_fmu):
+    """RK4 at h = 10 ms on a mode of 2000 1/s (k h = 20, far beyond its stability limit 2.79):
+    x grows by 5500 per step until it is not finite (in 0.8 s), and the discarded step says
+    what to change."""
+    log = run_with_log(test_fmu("Quadrature"), "CoSimulation",
+                       {"k": 2000.0, "solver.method": 4})
+    assert "step discarded" in log and "is not finite" in log
+    assert "solver.step" in log and "solver.method 1 or 2" in log

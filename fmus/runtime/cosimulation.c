@@ -390,7 +390,11 @@ fmi2Status do_step(ModelInstance *m, double t_start, double t_end) {
         if (status != MODEL_OK || err > 1) {
             rt->quiet = 0;
             rt->count.rejected++;
-            if (fixed_step) return discard(&it, t, h, "the model cannot be evaluated");
+            if (fixed_step)
+                return discard(&it, t, h, "the model cannot be evaluated after a fixed step "
+                               "(an explicit method diverges when its step exceeds the "
+                               "stability limit of the model's fastest mode: try a smaller "
+                               "solver.step, or the adaptive solver.method 1 or 2)");
             memcpy(m->r, rt->r_saved, MODEL.n_reals * sizeof(double));
             if (status != MODEL_OK) {
                 rt->h = 0.25 * h;
