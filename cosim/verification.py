@@ -56,9 +56,10 @@ TRANSMISSIONS = {"at": "VehicleAT", "cvt": "VehicleCVT"}   # FMU of each whole v
 
 
 def run_full_throttle(transmission: str, fmu_dir: str = FMU_DIR, duration: float = DURATION,
-                      step: float = STEP) -> dict:
-    """The scenario `full-throttle` (for `duration` s) on the whole-vehicle FMU of
-    `transmission` ('at' or 'cvt'), run by the master at the macro step `step`.
+                      step: float = STEP, surface: str = "dry") -> dict:
+    """The scenario `full-throttle` (for `duration` s, on `surface`: dry, wet, snow or ice) on
+    the whole-vehicle FMU of `transmission` ('at' or 'cvt'), run by the master at the macro
+    step `step`.
 
     Returns {name: array} of the recorded signals at every macro step (t = 0 included), with
     'time' and 'throttle' [%], plus 'units' {name: unit} and 'parameters' {name: start value}
@@ -68,7 +69,8 @@ def run_full_throttle(transmission: str, fmu_dir: str = FMU_DIR, duration: float
     names = SIGNALS + EXTRA_SIGNALS[transmission]
     instance = monolithic.instances[0][0]
     system = dataclasses.replace(monolithic, signals={n: f"{instance}.{n}" for n in names})
-    scenario = dataclasses.replace(scenarios.load("full-throttle"), duration=duration)
+    scenario = dataclasses.replace(scenarios.load("full-throttle"), duration=duration,
+                                   surface=surface)
     cosim = CoSimulation(system, fmu_dir=fmu_dir, step=step)
     run = cosim.run(scenario)
     units = cosim.units()

@@ -174,3 +174,26 @@ def test_verification_writes_the_results(tmp_path):
     assert "ratio_ref [1]" in (tmp_path / "full-throttle-cvt.csv").read_text().splitlines()[0]
     png = (tmp_path / "full-throttle.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 50_000
+
+
+@pytest.mark.parametrize("stem", STEMS)
+@pytest.mark.parametrize("surface,row", [("wet", "wet_tarmac"), ("snow", "snow"), ("ice", "ice")])
+def test_traction_limits_the_acceleration_on_every_surface(paper_tables, stem, surface, row):
+    """Full throttle for 10 s on each low-friction surface: the tyre force of each axle is at
+    most k2 (Table 1, the peak of (7)) times its load, and the loads sum to m g, so the body
+    cannot accelerate faster than k2 g whatever the load transfer. On snow and ice the engine
+    can spin the wheels past the peak, so the launch is traction-limited: the acceleration
+    reaches 90 % of k2 g."""
+    transmission = next(k for k, v in verification.TRANSMISSIONS.items() if v == stem)
+    project_fmu(stem)
+    r = verification.run_full_throttle(transmission, duration=10.0, surface=surface)
+    k2 = paper_tables["table1_pacejka"][row][2]
+    limit = k2 * paper_tables["table3_vehicle"]["gravity_m_s2"]
+    for name in ("v", "a", "w_front", "w_rear", "w_engine"):
+        assert np.all(np.isfinite(r[name])), name
+    assert np.max(r["a"]) <= limit * (1 + 1e-9)
+    if surface in ("snow", "ice"):
+        assert np.max(r["a"]) > 0.9 * limit
+        # the wheels spin past the peak of (7), at lambda* = 0.31 (snow) and 0.39 (ice)
+        assert np.min(r["slip_front"]) < -0.4 and np.min(r["slip_rear"]) < -0.4
+    assert np.all(np.diff(r["v"]) > 0)
