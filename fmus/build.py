@@ -70,15 +70,17 @@ def translate(path: str, model_name: str) -> Translation:
                and not isinstance(v.start, ir.Const)]
     for name, expr in guesses:
         _require_parameters(model, roles, expr, f"start value of {name}", model.variables[name])
+    parameter_order = _parameter_order(model, roles)
     dependencies = _dependencies(eval_steps, roles, model)
-    initial_dependencies = _initial_dependencies(eval_steps, init_steps, roles, model)
+    initial_dependencies = _initial_dependencies(eval_steps, init_steps, parameter_order, roles,
+                                                 model)
     identifier = model_identifier(model_name)
     xml_without_guid = model_description.render(model, roles, slots, identifier, "{GUID}",
                                                 dependencies, initial_dependencies)
     guid = "{" + str(uuid.UUID(hashlib.md5(xml_without_guid.encode()).hexdigest())) + "}"
     xml = xml_without_guid.replace("{GUID}", guid)
     model_c = codegen.print_model_c(
-        c, guid, eval_steps, init_steps, _parameter_order(model, roles), guesses, max_block,
+        c, guid, eval_steps, init_steps, parameter_order, guesses, max_block,
         (slots[SOLVER_METHOD].vr, slots[SOLVER_STEP].vr),
         set(roles.states) - set().union(*[dependencies[structure.derivative_name(s)]
                                           for s in roles.states]))
@@ -183,17 +185,22 @@ def _references(e, model: ir.FlatModel) -> set:
     return names
 
 
+def _knowns_of(e, model: ir.FlatModel, knowns: set, deps: dict) -> set:
+    """The knowns expression e depends on, directly or through the variables in deps."""
+    found = set()
+    for n in _references(e, model):
+        if n in knowns:
+            found.add(n)
+        elif n in deps:
+            found |= deps[n]
+    return found
+
+
 def _propagate(steps: list, model: ir.FlatModel, knowns: set, deps: dict) -> dict:
     """deps extended, in evaluation order, to every unknown the steps solve: the knowns it
     depends on, directly or through other unknowns (one set for all unknowns of a block)."""
     def direct(e):
-        found = set()
-        for n in _references(e, model):
-            if n in knowns:
-                found.add(n)
-            elif n in deps:
-                found |= deps[n]
-        return found
+        return _knowns_of(e, model, knowns, deps)
 
     for step in steps:
         if isinstance(step, solve.Assignment):
@@ -217,8 +224,8 @@ def _dependencies(steps: list, roles: structure.Roles, model: ir.FlatModel) -> d
     return deps
 
 
-def _initial_dependencies(eval_steps: list, init_steps, roles: structure.Roles,
-                          model: ir.FlatModel) -> dict:
+def _initial_dependencies(eval_steps: list, init_steps, parameter_order: list,
+                          roles: structure.Roles, model: ir.FlatModel) -> dict:
     """For every initial unknown: the Knowns of initialization it depends on (inputs and the
     variables with initial="exact": parameters, states with a fixed start value, discrete
     variables, whose start values a user can set; model_description.initial_of says which)."""
@@ -226,11 +233,9 @@ def _initial_dependencies(eval_steps: list, init_steps, roles: structure.Roles,
               if model_description.initial_of(var, roles.kind[n], model) == "exact"
               and roles.kind[n] != "k"} | {n for n, k in roles.kind.items() if k == "i"}
     deps = {}
-    for n in _parameter_order(model, roles):   # calculated parameters, in dependency order
-        deps[n] = set().union(*[{r} if r in knowns else deps.get(r, set())
-                                for r in _references(model.variables[n].binding, model)])
+    for n in parameter_order:   # calculated parameters, in dependency order
+        deps[n] = _knowns_of(model.variables[n].binding, model, knowns, deps)
     for n, kind in roles.kind.items():   # start values computed from parameters
         if kind in ("s", "x") and n not in knowns and model.variables[n].start is not None:
-            deps[n] = set().union(*[{r} if r in knowns else deps.get(r, set())
-                                    for r in _references(model.variables[n].start, model)])
+            deps[n] = _knowns_of(model.variables[n].start, model, knowns, deps)
     return _propagate(init_steps if init_steps is not None else eval_steps, model, knowns, deps)

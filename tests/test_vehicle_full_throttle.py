@@ -176,16 +176,16 @@ def test_verification_writes_the_results(tmp_path):
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 50_000
 
 
-@pytest.mark.parametrize("stem", STEMS)
+@pytest.mark.parametrize("transmission", sorted(verification.TRANSMISSIONS))
 @pytest.mark.parametrize("surface,row", [("wet", "wet_tarmac"), ("snow", "snow"), ("ice", "ice")])
-def test_traction_limits_the_acceleration_on_every_surface(paper_tables, stem, surface, row):
+def test_traction_limits_the_acceleration_on_every_surface(paper_tables, transmission, surface,
+                                                           row):
     """Full throttle for 10 s on each low-friction surface: the tyre force of each axle is at
     most k2 (Table 1, the peak of (7)) times its load, and the loads sum to m g, so the body
     cannot accelerate faster than k2 g whatever the load transfer. On snow and ice the engine
     can spin the wheels past the peak, so the launch is traction-limited: the acceleration
     reaches 90 % of k2 g."""
-    transmission = next(k for k, v in verification.TRANSMISSIONS.items() if v == stem)
-    project_fmu(stem)
+    project_fmu(verification.TRANSMISSIONS[transmission])
     r = verification.run_full_throttle(transmission, duration=10.0, surface=surface)
     k2 = paper_tables["table1_pacejka"][row][2]
     limit = k2 * paper_tables["table3_vehicle"]["gravity_m_s2"]

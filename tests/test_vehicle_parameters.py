@@ -31,6 +31,11 @@ def starts(stem):
     return _starts[stem]
 
 
+def indexed(name, values):
+    """{'name[1]': values[0], ...}: a parameter array in FMI 2 array names."""
+    return {f"{name}[{k}]": v for k, v in enumerate(values, start=1)}
+
+
 def check(stem, expected: dict):
     values = starts(stem)
     missing = sorted(set(expected) - set(values))
@@ -56,12 +61,9 @@ def test_table1_pacejka_coefficients(stem, paper_tables):
 @pytest.mark.parametrize("stem", ENGINE_FMUS)
 def test_table2_throttle_characteristic(stem, paper_tables):
     table = paper_tables["table2_ool"]
-    expected = {"engineTC.engine.T_rated": table["rated_torque_Nm"]}
-    for k, (u, torque) in enumerate(zip(table["throttle_percent"],
-                                        table["specific_max_torque_Nm"]), start=1):
-        expected[f"engineTC.engine.u_spec[{k}]"] = u
-        expected[f"engineTC.engine.T_spec[{k}]"] = torque
-    check(stem, expected)
+    check(stem, {"engineTC.engine.T_rated": table["rated_torque_Nm"],
+                 **indexed("engineTC.engine.u_spec", table["throttle_percent"]),
+                 **indexed("engineTC.engine.T_spec", table["specific_max_torque_Nm"])})
 
 
 @pytest.mark.parametrize("stem", ENGINE_FMUS)
@@ -78,12 +80,8 @@ def test_table2_rated_point_lies_on_the_full_load_curve(stem, paper_tables):
 @pytest.mark.parametrize("stem", CVT_FMUS)
 def test_table2_optimal_operating_line(stem, paper_tables):
     table = paper_tables["table2_ool"]
-    expected = {}
-    for k, (u, speed) in enumerate(zip(table["throttle_percent"], table["optimal_speed_rpm"]),
-                                   start=1):
-        expected[f"transmission.ratioLogic.u_tab[{k}]"] = u
-        expected[f"transmission.ratioLogic.N_opt_tab[{k}]"] = speed
-    check(stem, expected)
+    check(stem, {**indexed("transmission.ratioLogic.u_tab", table["throttle_percent"]),
+                 **indexed("transmission.ratioLogic.N_opt_tab", table["optimal_speed_rpm"])})
 
 
 @pytest.mark.parametrize("stem", CHASSIS_FMUS)
@@ -238,25 +236,27 @@ DESIGN_PORTS = {
 }
 
 
-@pytest.mark.parametrize("stem", sorted(DESIGN_PORTS))
-def test_subsystem_ports_are_the_designs(stem):
-    """Exactly the inputs and outputs of the design's table, in SI units: what the master's
-    connections (cosim/systems.toml) and any other importer rely on."""
+def ports(stem):
+    """({input: unit}, {output: unit, None for an Integer}) of build/fmus/<stem>.fmu."""
     variables = read_model_description(project_fmu(stem)).modelVariables
     inputs = {v.name: v.unit for v in variables if v.causality == "input"}
     outputs = {v.name: v.unit if v.type == "Real" else None
                for v in variables if v.causality == "output"}
-    assert (inputs, outputs) == DESIGN_PORTS[stem]
+    return inputs, outputs
+
+
+@pytest.mark.parametrize("stem", sorted(DESIGN_PORTS))
+def test_subsystem_ports_are_the_designs(stem):
+    """Exactly the inputs and outputs of the design's table, in SI units: what the master's
+    connections (cosim/systems.toml) and any other importer rely on."""
+    assert ports(stem) == DESIGN_PORTS[stem]
 
 
 @pytest.mark.parametrize("stem", ["VehicleAT", "VehicleCVT"])
 def test_whole_vehicle_ports_cover_the_subsystems(stem):
     """The monolithic models take throttle and grade and give the outputs of the subsystems
     they contain (the internal connections are not ports), with the same units."""
-    variables = read_model_description(project_fmu(stem)).modelVariables
-    inputs = {v.name: v.unit for v in variables if v.causality == "input"}
-    outputs = {v.name: v.unit if v.type == "Real" else None
-               for v in variables if v.causality == "output"}
+    inputs, outputs = ports(stem)
     assert inputs == {"throttle": "1", "grade": "rad"}
     gearbox = "ATGearbox" if stem == "VehicleAT" else "CVT"
     expected = {**DESIGN_PORTS["EngineTC"][1], **DESIGN_PORTS[gearbox][1],
