@@ -7,7 +7,6 @@ unknown key or a bad value (a non-finite number anywhere included) raises Scenar
 the file and the key."""
 from __future__ import annotations
 
-import bisect
 import math
 import os
 from dataclasses import dataclass
@@ -76,23 +75,41 @@ class Scenario:
         return np.arctan(np.interp(distance, *self.grade_profile) / 100.0)
 
     def throttle_percent(self, t: float) -> float:
-        times, values = self.throttle_points
-        return values[max(bisect.bisect_right(times, t) - 1, 0)]
+        """The open-loop throttle [%] at time t (held from each point to the next)."""
+        return float(self.throttle_schedule([t])[0])
 
     def target_kmh(self, t: float) -> float:
+        """The target speed [km/h] at time t (held, or ramped with interpolation 'linear')."""
+        return float(self.target_schedule([t])[0])
+
+    def throttle_schedule(self, t) -> np.ndarray:
+        """throttle_percent at each of the times t (all steps of a run at once)."""
+        times, values = self.throttle_points
+        return np.asarray(values, dtype=float)[_segments(times, t)]
+
+    def target_schedule(self, t) -> np.ndarray:
+        """target_kmh at each of the times t (all steps of a run at once)."""
         if self.cycle is not None:
-            return float(self.cycle.speed_at(t)) * cycles.KMH
-        times, values = self.speed_points
-        k = max(bisect.bisect_right(times, t) - 1, 0)
-        if self.interpolation == "linear" and k + 1 < len(times):
+            return self.cycle.speed_at(np.asarray(t, dtype=float)) * cycles.KMH
+        times, values = (np.asarray(x, dtype=float) for x in self.speed_points)
+        k = _segments(times, t)
+        target = values[k]
+        if self.interpolation == "linear":
+            ramp = k + 1 < len(times)
+            k, t = k[ramp], np.asarray(t, dtype=float)[ramp]
             w = (t - times[k]) / (times[k + 1] - times[k])
-            return values[k] + w * (values[k + 1] - values[k])
-        return values[k]
+            target[ramp] = values[k] + w * (values[k + 1] - values[k])
+        return target
 
     def with_changes(self, **changes) -> Scenario:
         values = dict(self.__dict__)
         values.update(changes)
         return Scenario(**values)
+
+
+def _segments(times, t) -> np.ndarray:
+    """The index of the point each time of t falls after (bisect_right - 1, at least 0)."""
+    return np.maximum(np.searchsorted(times, t, side="right") - 1, 0)
 
 
 def available() -> list:
