@@ -20,9 +20,13 @@ FMU_FILES := $(foreach m,$(FMU_MODELS),$(FMU_DIR)/$(firstword $(subst =, ,$(m)))
 class_of   = $(word 2,$(subst =, ,$(filter $(1)=%,$(FMU_MODELS))))
 package_of = modelica/$(firstword $(subst ., ,$(call class_of,$(1))))
 EXPORTER   := $(wildcard fmus/*.py fmus/runtime/*.c fmus/runtime/*.h fmus/runtime/fmi2/*.h)
+# The master's hot loop in C (cosim/loop.c, loaded by cosim/compiled.py). Same operations in the
+# same order as the Python loop, for results equal to the bit: no fused multiply-add, no -ffast-math.
+LOOP_LIB   := build/cosim/libcosimloop.so
+LOOP_FLAGS := -std=c99 -O2 -fPIC -shared -ffp-contract=off -Wall -Wextra -pedantic -Werror
 
-.PHONY: all venv fmus ssp foreign-fmus run verify study cycles lint test bench clean
-all: fmus
+.PHONY: all venv fmus loop ssp foreign-fmus run verify study cycles lint test bench clean
+all: fmus loop
 
 venv: $(VENV)/.installed
 $(VENV)/.installed: requirements.txt pyproject.toml
@@ -41,7 +45,12 @@ $(FMU_DIR)/%.fmu: $(EXPORTER) $(VENV)/.installed
 
 -include $(wildcard $(FMU_DIR)/*.d)
 
-run: fmus
+loop: $(LOOP_LIB)
+$(LOOP_LIB): cosim/loop.c fmus/runtime/fmi2/fmi2FunctionTypes.h fmus/runtime/fmi2/fmi2TypesPlatform.h
+	@mkdir -p $(dir $@)
+	$(CC) $(LOOP_FLAGS) -I fmus/runtime/fmi2 -o $@ cosim/loop.c
+
+run: fmus loop
 	$(PY) cosim/run.py --compare
 
 # Every system of cosim/systems.toml as an SSP 1.0 archive (speed-control scenario, 10 ms).
@@ -57,24 +66,24 @@ foreign-fmus: $(VENV)/.installed
 	  $(abspath $(PY)) -m pythonfmu build -f $$m.py -d $(abspath build/foreign) engine_map.py engine_slave.py || exit 1; done
 
 # The paper's full-throttle verification test (Figure 13) on the whole-vehicle FMUs.
-verify: fmus
+verify: fmus loop
 	$(PY) -m cosim.verification
 
 # Co-simulation against the monolithic reference for macro steps 0.001 ... 0.05 s.
-study: fmus
+study: fmus loop
 	$(PY) cosim/run.py --study steps
 
 # AT vs CVT on the standard drive cycles: 4 cycles x 2 vehicle sets x lock-up off/on x AT/CVT.
-cycles: fmus
+cycles: fmus loop
 	$(PY) -m cosim.cycle_table
 
 lint: venv
 	$(VENV)/bin/ruff check .
 
-test: lint fmus
+test: lint fmus loop
 	$(PY) -m pytest -q tests
 
-bench: fmus
+bench: fmus loop
 	$(PY) -m benchmarks
 
 clean:

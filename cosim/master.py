@@ -6,13 +6,18 @@ initialises them with a consistent exchange, steps them (Gauss-Seidel or Jacobi)
 speed controller in the loop once per macro step, and returns the recorded signals.  The FMUs
 are terminated and freed however the run ends.
 
-The hot path calls the FMI functions directly through preallocated ctypes buffers: one
-fmi2SetReal, fmi2DoStep and fmi2GetReal per FMU and macro step.
+The hot loop (per macro step: the controller, then per FMU fmi2SetReal of its inputs, fmi2DoStep,
+fmi2GetReal/fmi2GetInteger of its outputs, then a row of the recorded signals) runs compiled
+(cosim/loop.c through cosim/compiled.py, `loop="compiled"`, the default) or in Python
+(`loop="python"`), the readable reference; both give the same results to the bit.  Where the
+compiled loop is not built, or cannot do what the run needs (a controller written in Python),
+the Python loop runs, with a one-line note on the logger 'cosim.master'.
 """
 from __future__ import annotations
 
 import ctypes
 import dataclasses
+import logging
 import os
 import shutil
 import tempfile
@@ -32,7 +37,7 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 
-from . import units
+from . import compiled, units
 from .controller import PID, CycleDriver, DriverKnowledge
 from .scenario import SURFACES, Scenario
 
@@ -41,6 +46,7 @@ ROOT = os.path.dirname(HERE)
 FMU_DIR = os.path.join(ROOT, "build", "fmus")
 SYSTEMS_FILE = os.path.join(HERE, "systems.toml")
 ORDERS = ("gauss-seidel", "jacobi")
+LOOPS = ("compiled", "python")
 KMH = 3.6  # km/h per m/s
 # The units the master reads and writes its own ports in (converted from and to each FMU's).
 SPEED_UNIT = units.Unit("m/s", (0, 1, -1, 0, 0, 0, 0, 0))
@@ -50,6 +56,10 @@ DISTANCE_UNIT = units.Unit("m", (0, 1, 0, 0, 0, 0, 0, 0))
 # Exponents (of units.BASE, the angle left out) of a power: effort x flow of a power bond.
 POWER = (1, 2, -3, 0, 0, 0, 0)
 FIXED_COLUMNS = ("time", "throttle", "v_ref", "brake")   # the master's own columns, first
+# ... as the compiled loop finds them: its time, its actuators and the controller's reference
+_FIXED_SOURCES = ("time", "throttle", "reference", "brake")
+_log = logging.getLogger(__name__)
+_noted = set()
 
 
 class MasterError(Exception):
@@ -236,18 +246,17 @@ class Slave:
             self.integer_vrs[k] = self.variables[n].valueReference
         # Direct calls: prototypes taking raw addresses (preallocated buffers passed as ints)
         # and keeping the GIL (the functions are short; releasing it costs more than they do).
-        library = self.fmu.dll
+        # (their addresses in the library fmpy loaded are also what the compiled loop calls)
+        self.functions = {name: ctypes.cast(getattr(self.fmu.dll, name), ctypes.c_void_p).value
+                          for name in compiled.CALLS}
         array_call = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p,
                                        ctypes.c_size_t, ctypes.c_void_p)
         step_call = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double,
                                       ctypes.c_double, ctypes.c_int)
-
-        def bind(prototype, name):
-            return prototype(ctypes.cast(getattr(library, name), ctypes.c_void_p).value)
-        self._set_real = bind(array_call, "fmi2SetReal")
-        self._get_real = bind(array_call, "fmi2GetReal")
-        self._get_integer = bind(array_call, "fmi2GetInteger")
-        self._do_step = bind(step_call, "fmi2DoStep")
+        self._set_real = array_call(self.functions["fmi2SetReal"])
+        self._get_real = array_call(self.functions["fmi2GetReal"])
+        self._get_integer = array_call(self.functions["fmi2GetInteger"])
+        self._do_step = step_call(self.functions["fmi2DoStep"])
         self.component = self.fmu.component
         self.bind_addresses()
 
@@ -288,16 +297,23 @@ class CoSimulation:
     """The system's FMUs, loaded and connected; `run()` simulates a scenario.
 
     fmu_dir: where the FMU files are; step: macro step [s]; order: 'gauss-seidel' or 'jacobi';
-    parameters: {'inst.var': value} set before initialisation.
+    parameters: {'inst.var': value} set before initialisation; loop: 'compiled' (where it is
+    built and can run the run, else the Python loop with a note) or 'python'; profile: the
+    compiled loop times every FMI call, timing['calls_s'] = {(instance, call): s}, and
+    timing['profiling_s'] is what that added to timing['steps_s'].
     Raises MasterError for a missing FMU or a port that does not exist."""
 
     def __init__(self, system: System, *, fmu_dir: str = FMU_DIR, step: float = 0.01,
-                 order: str = "gauss-seidel", parameters: dict = None):
+                 order: str = "gauss-seidel", parameters: dict = None, loop: str = "compiled",
+                 profile: bool = False):
         if not step > 0:
             raise MasterError(f"macro step must be positive (got {step})")
         if order not in ORDERS:
             raise MasterError(f"unknown order '{order}' (choose from {', '.join(ORDERS)})")
-        self.system, self.step, self.order = system, step, order
+        if loop not in LOOPS:
+            raise MasterError(f"unknown loop '{loop}' (choose from {', '.join(LOOPS)})")
+        self.system, self.step, self.order, self.loop = system, step, order, loop
+        self.profile = profile
         self.parameters = dict(parameters or {})
         self.fmu_dir = fmu_dir
         self.slaves: dict = {}
@@ -577,15 +593,20 @@ class CoSimulation:
         return dict(self._units)
 
     # ---- running ----
-    def run(self, scenario: Scenario, progress=None) -> dict:
+    def run(self, scenario: Scenario, progress=None, controller=None) -> dict:
         """Simulates the scenario; returns {signal: numpy array} with 'time', 'throttle'
         [%] and 'v_ref' [km/h] (NaN in open loop).  progress(t, duration) is called now and
-        then.  Raises MasterError if an FMU fails (the FMUs are freed in any case)."""
+        then.  controller: for a target speed, instead of the scenario's PID, an object with
+        update(error) -> command (advances one macro step) and output(error) -> command (does
+        not), error in km/h, command in % (throttle when positive, brake when negative); one
+        that is not cosim.controller.PID runs in the Python loop.  self.timing says how long
+        each phase took and which loop ran.
+        Raises MasterError if an FMU fails (the FMUs are freed in any case)."""
         started = self._t0 = clock.perf_counter()
         try:
             self._load()
             self.timing = {"load_s": clock.perf_counter() - started}
-            return self._simulate(scenario, progress)
+            return self._simulate(scenario, progress, controller)
         finally:
             self.close()
 
@@ -621,7 +642,7 @@ class CoSimulation:
         for dst, k, src, j, gain, offset in self._copies:
             dst.input_values[k] = gain * src.output_values[j] + offset
 
-    def _simulate(self, scenario: Scenario, progress) -> dict:
+    def _simulate(self, scenario: Scenario, progress, controller) -> dict:
         h, duration = self.step, scenario.duration
         n = int(round(duration / h))
         if n < 1 or abs(n * h - duration) > 1e-9 * max(1.0, duration):
@@ -633,15 +654,17 @@ class CoSimulation:
         self._set_parameters(scenario)
         for slave in order:
             self._call(slave, "fmi2EnterInitializationMode", 0.0, slave.fmu.enterInitializationMode)
-        controller = None
-        if scenario.closed_loop:
+        if not scenario.closed_loop:
+            controller = None
+        else:
             if self._speed is None:
                 raise MasterError(f"{self.system.name} has no speed output for the controller")
             if scenario.brake_control and not self._brake:
                 raise MasterError(f"{self.system.name} has no brake input for the controller")
             # With the brake channel the output runs from -brake_max % (brake) to 100 % throttle.
-            controller = PID(scenario.kp, scenario.ki, scenario.kd, h,
-                             -scenario.brake_max if scenario.brake_control else 0.0, 100.0)
+            if controller is None:
+                controller = PID(scenario.kp, scenario.ki, scenario.kd, h,
+                                 -scenario.brake_max if scenario.brake_control else 0.0, 100.0)
         driver = self._cycle_driver(scenario) if scenario.driven else None
         if scenario.grade_profile is not None and self._distance is None:
             raise MasterError(f"{self.system.name}: the grade profile needs the distance travelled, "
@@ -666,11 +689,70 @@ class CoSimulation:
         names = list(FIXED_COLUMNS) + [r[0] for r in self._recorded]
         data = np.empty((n + 1, len(names)))
         self._record(data, 0, 0.0, throttle, brake, scenario)
+        # What every step needs that does not depend on the run, looked up first: the target
+        # (the speed controller's or the cycle's, NaN in open loop), the open-loop throttle,
+        # the cycle's speed at the start of each step and one preview ahead.
+        times = np.arange(n) * h
+        steered = controller is not None or driver is not None
+        references = scenario.target_schedule(times) if steered else np.full(n, np.nan)
+        schedule = None if steered else scenario.throttle_schedule(times)
+        cycle = None if driver is None else (scenario.cycle.speed_at(times),
+                                             scenario.cycle.speed_at(times + driver.preview))
+        library = self._compiled_library(controller if driver is None else driver, scenario)
         started = clock.perf_counter()
-        last_report = started
         self.timing["initialize_s"] = started - self.timing["load_s"] - self._t0
-        # The hot loop: everything it touches is bound to locals, the FMI functions are
-        # called directly, a non-zero status is looked at only when it occurs.
+        if library:
+            recorded = [(slave, index, is_integer) for _, slave, index, is_integer in self._recorded]
+            loop = compiled.CompiledLoop(
+                library, order, self._copies, {"throttle": self._throttle, "brake": self._brake},
+                self._speed, KMH, list(_FIXED_SOURCES) + recorded, h, self.order == "jacobi",
+                self.profile)
+            loop.run(data, references, controller, schedule, progress, duration)
+            if self.profile:
+                self.timing["calls_s"] = loop.seconds_in_calls()
+                self.timing["profiling_s"] = loop.profiling_seconds()
+        else:
+            self._python_loop(order, scenario, data, references, controller, driver, schedule,
+                              cycle, grade, progress)
+        self.timing["steps_s"] = clock.perf_counter() - started
+        self.timing["macro_steps"] = n
+        self.timing["loop"] = "compiled" if library else "python"
+        result = {name: data[:, k] for k, name in enumerate(names)}
+        for name, (gain, offset) in self._conversions.items():   # to SI units
+            result[name] = gain * result[name] + offset
+        if not self._throttle:    # no throttle input: the system's own FMU drives (an SSP's)
+            result["throttle"][:] = np.nan
+        return result
+
+    def _compiled_library(self, controller, scenario):
+        """The compiled loop's library if it is to run (loop 'compiled', built, able to run this
+        controller and scenario), else None, with a note of why on the logger (once per reason)."""
+        if self.loop != "compiled":
+            return None
+        library, why = compiled.library()
+        why = why or compiled.unsupported(controller)
+        if why is None and scenario.grade_profile is not None:
+            why = "a grade profile is looked up in Python"
+        if why:
+            if why not in _noted:
+                _noted.add(why)
+                _log.warning(f"note: {why}; running the Python loop")
+            return None
+        return library
+
+    def _python_loop(self, order, scenario, data, references, controller, driver, schedule, cycle,
+                     grade, progress):
+        """The hot loop in Python, the reference of cosim/loop.c: the same operations in the
+        same order (change both together; tests/test_compiled_loop.py checks they agree to the
+        bit).  Steps len(references) macro steps and writes rows 1... of data; one of
+        controller (a target speed), driver (a cycle: cycle = its speed now and ahead, per
+        step) and schedule (open loop) steers; grade is the road's where there is no profile."""
+        h, n, duration = self.step, len(references), scenario.duration
+        references = references.tolist()
+        schedule = None if schedule is None else schedule.tolist()
+        cycle_now, cycle_ahead = (None, None) if cycle is None else (c.tolist() for c in cycle)
+        # Everything the loop touches is bound to locals, the FMI functions are called directly,
+        # a non-zero status is looked at only when it occurs.
         plan = [(slave, [(k, src.output_values, j, gain, offset)
                          for dst, k, src, j, gain, offset in self._copies if dst is slave],
                  slave._set_real, slave._do_step, slave._get_real, slave._get_integer,
@@ -685,41 +767,31 @@ class CoSimulation:
         real_history = np.empty((n + 1, len(all_reals)))
         integer_history = np.empty((n + 1, len(all_integers)), dtype=all_integers.dtype)
         record_integers = bool(self._integer_record[0])
-        closed_loop, driving = controller is not None, driver is not None
         throttle_inputs, brake_inputs, grade_inputs = self._throttle, self._brake, self._grade
-        target = scenario.target_kmh
-        # open loop: the throttle of every step, looked up before the loop
-        schedule = (None if closed_loop or driving
-                    else [scenario.throttle_percent(k * h) for k in range(n)])
-        if driving:   # the cycle's speed at the start of each step and one preview ahead
-            starts = h * np.arange(n)
-            cycle_now = scenario.cycle.speed_at(starts).tolist()
-            cycle_ahead = scenario.cycle.speed_at(starts + driver.preview).tolist()
         speed_buffer, speed_index, speed_gain, speed_offset = self._speed or (None, 0, 1.0, 0.0)
         profile = scenario.grade_profile
         if profile is not None:
             distance_buffer, distance_index, distance_gain, distance_offset = self._distance
             grade_at = scenario.grade_at
         jacobi = self.order == "jacobi"
+        last_report = clock.perf_counter()
         for step in range(n):
             t = step * h
+            reference = references[step]
             if profile is not None:
                 grade = float(grade_at(distance_gain * distance_buffer.output_values[distance_index]
                                        + distance_offset))
                 for slave, k, gain, offset in grade_inputs:
                     slave.input_values[k] = gain * grade + offset
-            if closed_loop:
-                reference = target(t)
+            if controller is not None:
                 speed = speed_gain * speed_buffer.output_values[speed_index] + speed_offset
                 command = controller.update(reference - KMH * speed)
                 throttle, brake = max(command, 0.0), max(-command, 0.0)
-            elif driving:
-                reference = KMH * cycle_now[step]
+            elif driver is not None:
                 speed = speed_gain * speed_buffer.output_values[speed_index] + speed_offset
                 throttle, brake = driver.update(speed, grade, cycle_now[step], cycle_ahead[step])
                 throttle, brake = 100.0 * throttle, 100.0 * brake
             else:
-                reference = np.nan
                 throttle, brake = schedule[step], 0.0
             for slave, k, gain, offset in throttle_inputs:
                 slave.input_values[k] = gain * (0.01 * throttle) + offset
@@ -761,22 +833,14 @@ class CoSimulation:
                 integer_history[step + 1] = all_integers
             if progress is not None and step % 200 == 0:
                 now = clock.perf_counter()
-                if now - last_report > 0.5:
+                if now - last_report > compiled.PROGRESS_EVERY:
                     progress(t + h, duration)
                     last_report = now
-        self.timing["steps_s"] = clock.perf_counter() - started
-        self.timing["macro_steps"] = n
         real_columns, real_sources = self._real_record
         data[1:, real_columns] = real_history[1:, real_sources]
         integer_columns, integer_sources = self._integer_record
         if integer_columns:
             data[1:, integer_columns] = integer_history[1:, integer_sources]
-        result = {name: data[:, k] for k, name in enumerate(names)}
-        for name, (gain, offset) in self._conversions.items():   # to SI units
-            result[name] = gain * result[name] + offset
-        if not self._throttle:    # no throttle input: the system's own FMU drives (an SSP's)
-            result["throttle"][:] = np.nan
-        return result
 
     def _cycle_driver(self, scenario: Scenario) -> CycleDriver:
         """The cycle driver for this system's vehicle, its knowledge read from the parameters
