@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import ctypes
 import dataclasses
+import itertools
 import logging
 import os
 import shutil
@@ -60,6 +61,21 @@ FIXED_COLUMNS = ("time", "throttle", "v_ref", "brake")   # the master's own colu
 _FIXED_SOURCES = ("time", "throttle", "reference", "brake")
 _log = logging.getLogger(__name__)
 _noted = set()
+
+
+def _log_message(environment, instance, status, category, message):
+    log = _logs.get(environment)
+    if log is not None:
+        log.append(message.decode(errors="replace") if message else "")
+
+
+# One logger for every FMU, alive as long as the module: fmpy's logger proxy (which formats the
+# message's printf arguments) hands the messages of every FMU in the process to the logger
+# registered last, so a message finds its slave's log by the componentEnvironment its FMU
+# passes back, and the proxy never points at a callback freed with an earlier run.
+_logs = {}                          # componentEnvironment -> the slave's messages
+_environments = itertools.count(1)
+_LOGGER = fmi2CallbackLoggerTYPE(_log_message)
 
 
 class MasterError(Exception):
@@ -228,6 +244,7 @@ class Slave:
     outputs: list = field(default_factory=list)    # Real names, in the order of output_values
     integer_outputs: list = field(default_factory=list)
     messages: list = field(default_factory=list)   # the FMU's log, for error reports
+    environment: int = 0                  # the componentEnvironment its log is found by
 
     def finish_setup(self):
         def buffer(ctype, n):
@@ -351,10 +368,11 @@ class CoSimulation:
 
     @staticmethod
     def _callbacks(slave: Slave):
-        def logger(environment, instance, status, category, message):
-            slave.messages.append(message.decode(errors="replace") if message else "")
+        slave.environment = next(_environments)
+        _logs[slave.environment] = slave.messages
         callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.componentEnvironment = slave.environment
+        callbacks.logger = _LOGGER
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         try:   # fmpy's proxy formats the message's printf arguments before our logger sees it
@@ -923,6 +941,7 @@ class CoSimulation:
                 slave.fmu.freeInstance()
             except Exception:
                 pass
+            _logs.pop(slave.environment, None)
         self.slaves = {}
         if self._work:
             shutil.rmtree(self._work, ignore_errors=True)

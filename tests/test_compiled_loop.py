@@ -168,6 +168,20 @@ def test_a_failing_fmu_gives_the_same_error_in_both_loops(test_fmu, tmp_path, or
     assert "der(x)" in messages["compiled"]
 
 
+@pytest.mark.parametrize("loop", LOOPS)
+def test_the_error_shows_the_log_of_the_fmu_that_failed(test_fmu, tmp_path, loop):
+    """With several FMUs, each one's messages go to its own log (fmpy's logger proxy passes them
+    all to the logger registered last)."""
+    os.link(test_fmu("Faults"), tmp_path / "Faults.fmu")
+    system = System(name="faults", description="", instances=[("f", "Faults"), ("g", "Faults")],
+                    connections=[], signals={"x": "f.x"})
+    cosim = CoSimulation(system, fmu_dir=str(tmp_path), step=0.1, loop=loop,
+                         parameters={"f.fault": 1})
+    with pytest.raises(MasterError) as info:
+        cosim.run(open_loop(1.0))
+    assert "FMU 'f' (Faults)" in str(info.value) and "der(x)" in str(info.value)
+
+
 @needs_loop
 def test_a_python_controller_runs_in_the_python_loop_with_a_note(test_fmus, caplog):
     class Mine(PID):
