@@ -59,6 +59,7 @@ from cosim.drive_quality import RoadLoad  # noqa: E402
 from cosim.master import (  # noqa: E402
     FMU_DIR,
     KMH,
+    LOOPS,
     ORDERS,
     CoSimulation,
     MasterError,
@@ -127,6 +128,9 @@ def parse_arguments(argv):
                              "itself (the physical checks still apply)")
     parser.add_argument("--order", choices=ORDERS, default="gauss-seidel",
                         help="coupling order of the macro step (default gauss-seidel)")
+    parser.add_argument("--loop", choices=LOOPS, default="compiled",
+                        help="the master's hot loop: compiled (default; the Python loop, with a "
+                             "note, where it is not built) or python (the reference)")
     parser.add_argument("--surface", choices=list(scenarios.SURFACES),
                         help="road surface of Table 1 (default: the scenario's)")
     parser.add_argument("--vehicle", help="vehicle parameter set: " + ", ".join(vehicles.available())
@@ -205,7 +209,7 @@ def simulate(system, scenario, args, step=None, changes=None):
         system = load_systems()[system]
     parameters = vehicles.scenario_parameters(scenario, system, args.fmu_dir, changes)
     cosim = CoSimulation(system, fmu_dir=args.fmu_dir, step=step or args.step, order=args.order,
-                         parameters=parameters)
+                         parameters=parameters, loop=args.loop)
     progress = Progress(f"{scenario.name} {system.name}")
     started = time.perf_counter()
     try:

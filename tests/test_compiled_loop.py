@@ -4,6 +4,7 @@ the fallback to the Python loop where the compiled one cannot run."""
 import logging
 import os
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -228,6 +229,23 @@ def test_progress_is_reported_between_calls_into_the_compiled_loop(test_fmus, mo
                                                          lambda t, d: seen.append((t, d)))
     assert [d for _, d in seen] == [1.0] * 4
     assert np.allclose([t for t, _ in seen], [0.3, 0.6, 0.9, 1.0], rtol=0, atol=1e-12)
+
+
+@needs_loop
+@needs_fmus
+def test_the_command_line_runs_either_loop_with_the_same_results(tmp_path):
+    scenario = tmp_path / "short.toml"
+    scenario.write_text("duration = 12.0\n[speed]\ntime = [0.0, 8.0]\nkmh = [70.0, 50.0]\n")
+    csv = {}
+    for loop in LOOPS:
+        out = tmp_path / loop
+        result = subprocess.run([sys.executable, os.path.join(ROOT, "cosim", "run.py"),
+                                 "--transmission", "cvt", "--scenario", str(scenario),
+                                 "--loop", loop, "--out", str(out)],
+                                capture_output=True, text=True, cwd=ROOT)
+        assert result.returncode == 0 and "note:" not in result.stderr, result.stderr
+        csv[loop] = (out / "short-cvt" / "short-cvt.csv").read_text()
+    assert csv["compiled"] == csv["python"]
 
 
 def test_target_and_throttle_schedules():

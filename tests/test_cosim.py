@@ -239,6 +239,7 @@ def test_monolithic_reference_agrees_with_cosimulation(tmp_path):
     (["--transmission", "at", "--step", "-0.01"], "--step must be a positive"),
     (["--transmission", "at", "--step", "0.007"], "does not divide"),
     (["--transmission", "at", "--order", "random"], "invalid choice"),
+    (["--transmission", "at", "--loop", "fast"], "invalid choice"),
     (["--scenario", "speed-control"], "--transmission at|cvt is required"),
     (["--transmission", "at", "--scenario", "no-such-scenario"], "no such scenario"),
 ])
