@@ -67,7 +67,8 @@ def main() -> int:
         for fmu in fmus:
             stem = os.path.splitext(os.path.basename(fmu))[0]
             started = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "fmus", "build", "modelica/HMMWV",
+            package = os.path.join("modelica", classes[stem].split(".")[0])   # as the Makefile
+            subprocess.run([sys.executable, "-m", "fmus", "build", package,
                             classes[stem], "-o", os.path.join(work, stem + ".fmu")],
                            cwd=ROOT, check=True, capture_output=True)
             build = time.perf_counter() - started
