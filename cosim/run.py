@@ -209,7 +209,7 @@ def simulate(system, scenario, args, step=None, changes=None):
         system = load_systems()[system]
     parameters = vehicles.scenario_parameters(scenario, system, args.fmu_dir, changes)
     cosim = CoSimulation(system, fmu_dir=args.fmu_dir, step=step or args.step, order=args.order,
-                         parameters=parameters, loop=args.loop)
+                         parameters=parameters, loop=getattr(args, "loop", "compiled"))
     progress = Progress(f"{scenario.name} {system.name}")
     started = time.perf_counter()
     try:
