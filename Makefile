@@ -48,7 +48,7 @@ $(FMU_DIR)/%.fmu: $(EXPORTER) $(VENV)/.installed
 loop: $(LOOP_LIB)
 $(LOOP_LIB): cosim/loop.c fmus/runtime/fmi2/fmi2FunctionTypes.h fmus/runtime/fmi2/fmi2TypesPlatform.h
 	@mkdir -p $(dir $@)
-	$(CC) $(LOOP_FLAGS) -I fmus/runtime/fmi2 -o $@ cosim/loop.c
+	$(CC) $(LOOP_FLAGS) -I fmus/runtime/fmi2 -o $@ cosim/loop.c -lm
 
 run: fmus loop
 	$(PY) cosim/run.py --compare

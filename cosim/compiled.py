@@ -4,7 +4,7 @@
 CoSimulation's buffers, connections, controller and recorded signals out as loop.c's structs, and
 `CompiledLoop.run()` steps the FMUs through the function pointers of the libraries fmpy loaded
 (no second load).  The Python loop in cosim/master.py is the reference: the results are the same
-to the bit, which tests/test_cosim.py checks on every system, scenario and order.
+to the bit, which tests/test_compiled_loop.py checks on every system, scenario and order.
 """
 from __future__ import annotations
 
@@ -15,13 +15,13 @@ import time as clock
 
 import numpy as np
 
-from .controller import PID
+from .controller import PID, CycleDriver
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 LIBRARY = os.path.join(ROOT, "build", "cosim",
                        "libcosimloop" + {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so"))
 CALLS = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal", "fmi2GetInteger")   # loop.c's COSIM_* order
-SCHEDULE, PID_CONTROLLER = 0, 1     # loop.c's controller kinds
+SCHEDULE, PID_CONTROLLER, CYCLE_DRIVER = 0, 1, 2     # loop.c's controller kinds
 ACTUATORS = ("throttle", "brake")    # loop.c's actuators[] (%), in its COSIM_* order
 MAX_ACTUATORS = 4
 PERCENT = 0.01    # an actuator's % as the fraction its inputs take
@@ -51,16 +51,31 @@ class _Pid(ctypes.Structure):
                                            "previous_error")] + [("has_previous_error", ctypes.c_int)]
 
 
+class _Driver(ctypes.Structure):
+    _fields_ = ([(name, _real) for name in ("mass", "A", "B", "C", "power", "tractive_force",
+                                            "brake_force", "gravity")]
+                + [("pedal_torque", _pointer), ("pedal_throttle", _pointer), ("n_pedal", _size)]
+                + [(name, _real) for name in ("h", "preview", "ki", "hold_brake", "stopped",
+                                              "integral")]
+                + [("now", _pointer), ("ahead", _pointer)])
+
+
 class _Controller(ctypes.Structure):
     _fields_ = [("kind", ctypes.c_int), ("n_actuators", _size), ("reference", _pointer),
                 ("schedule", _pointer), ("measured", _pointer), ("measured_gain", _real),
-                ("measured_offset", _real), ("measured_scale", _real),
-                ("pid", _Pid), ("reference_now", _real), ("actuators", _real * MAX_ACTUATORS)]
+                ("measured_offset", _real), ("measured_scale", _real), ("grade", _pointer),
+                ("pid", _Pid), ("driver", _Driver), ("reference_now", _real),
+                ("actuators", _real * MAX_ACTUATORS)]
 
 
 class _Actuation(ctypes.Structure):
     _fields_ = [("actuator", _size), ("scale", _real), ("gain", _real), ("offset", _real),
                 ("destination", _pointer)]
+
+
+class _GradeProfile(ctypes.Structure):
+    _fields_ = [("n", _size), ("distance", _pointer), ("percent", _pointer),
+                ("measured", _pointer), ("gain", _real), ("offset", _real)]
 
 
 class _Column(ctypes.Structure):
@@ -70,14 +85,16 @@ class _Column(ctypes.Structure):
 class _Loop(ctypes.Structure):
     _fields_ = [("n_fmus", _size), ("fmus", _pointer), ("n_copies", _size), ("copies", _pointer),
                 ("n_actuations", _size), ("actuations", _pointer), ("controller", _Controller),
-                ("step_size", _real), ("jacobi", ctypes.c_int), ("profile", ctypes.c_int),
+                ("grade_profile", _GradeProfile), ("grade", _real), ("n_grade_inputs", _size),
+                ("grade_inputs", _pointer), ("step_size", _real), ("jacobi", ctypes.c_int), ("profile", ctypes.c_int),
                 ("clock_cost", _real), ("timed_calls", _size), ("n_columns", _size),
                 ("columns", _pointer), ("rows", _pointer), ("time", _real),
                 ("failed_fmu", ctypes.c_int), ("failed_call", ctypes.c_int),
                 ("failed_time", _real)]
 
 
-_LAYOUT = (_Fmu, _Copy, _Pid, _Controller, _Actuation, _Column, _Loop)   # cosim_layout()'s order
+_LAYOUT = (_Fmu, _Copy, _Pid, _Driver, _Controller, _Actuation, _GradeProfile, _Column,
+           _Loop)   # cosim_layout()'s order
 _loaded = {}
 
 
@@ -106,7 +123,7 @@ def _load(path):
     return lib, None
 
 
-def _pid_to_c(pid: PID) -> _Pid:
+def _pid_to_c(pid: PID, array, cycle) -> _Pid:
     return _Pid(pid.kp, pid.ki, pid.kd, pid.h, pid.low, pid.high, pid.integral,
                 pid.previous_error or 0.0, pid.previous_error is not None)
 
@@ -116,10 +133,26 @@ def _pid_from_c(state: _Pid, pid: PID) -> None:
         pid.integral, pid.previous_error = state.integral, state.previous_error
 
 
+def _driver_to_c(driver: CycleDriver, array, cycle) -> _Driver:
+    k = driver.k
+    throttle_points, torque_points = k.pedal
+    now, ahead = cycle
+    return _Driver(k.mass, k.A, k.B, k.C, k.power, k.tractive_force, k.brake_force, k.gravity,
+                   array(torque_points), array(throttle_points), len(torque_points),
+                   driver.h, driver.preview, driver.ki, driver.hold_brake, driver.STOPPED,
+                   driver.integral, array(now), array(ahead))
+
+
+def _driver_from_c(state: _Driver, driver: CycleDriver) -> None:
+    driver.integral = state.integral
+
+
 # The controllers loop.c runs: Python class (its reference, in cosim/controller.py) -> (loop.c's
-# kind, the _Controller field of its state, state to C, state back from C).  A new kind adds its
-# struct and step function to loop.c and a line here.
-CONTROLLERS = {PID: (PID_CONTROLLER, "pid", _pid_to_c, _pid_from_c)}
+# kind, the _Controller field of its state, state to C (from the controller, array(values) ->
+# the address of a kept copy, and the cycle's speed now and ahead per step), state back from
+# C).  A new kind adds its struct and step function to loop.c and a line here.
+CONTROLLERS = {PID: (PID_CONTROLLER, "pid", _pid_to_c, _pid_from_c),
+               CycleDriver: (CYCLE_DRIVER, "driver", _driver_to_c, _driver_from_c)}
 
 
 def unsupported(controller) -> str | None:
@@ -138,14 +171,16 @@ class CompiledLoop:
     index, gain, offset)]: input = gain * output + offset; actuators: {name of ACTUATORS: the
     [(slave, input index, gain, offset)] it goes to}, input = gain * (its % / 100) + offset;
     speed: (slave, output index, gain, offset) the controller reads, gain * output + offset in
-    m/s, or None; measured_scale: from m/s to the reference's unit; columns: what the recorded
-    columns hold, each 'time' (the end of the step), 'reference' (the target), the name of an
-    actuator (its %), or (slave, index, is integer) (an FMU output); step: the macro step [s];
-    profile: time every FMI call (seconds_in_calls())."""
+    m/s, or None; measured_scale: from m/s to the PID's reference unit; columns: what the
+    recorded columns hold, each 'time' (the end of the step), 'reference' (the target), the name
+    of an actuator (its %), or (slave, index, is integer) (an FMU output); step: the macro step
+    [s]; grade_inputs: [(slave, input index, gain, offset)], input = gain * grade + offset;
+    distance: (slave, output index, gain, offset), the distance travelled in m that a grade
+    profile reads, or None; profile: time every FMI call (seconds_in_calls())."""
 
     def __init__(self, lib, slaves, copies, actuators, speed, measured_scale, columns, step,
-                 jacobi, profile=False):
-        self.lib, self.slaves = lib, list(slaves)
+                 jacobi, grade_inputs=(), distance=None, profile=False):
+        self.lib, self.slaves, self._distance = lib, list(slaves), distance
         position = {id(s): i for i, s in enumerate(self.slaves)}
         copies = sorted(copies, key=lambda c: position[id(c[0])])   # grouped by destination
         self._fmus = (_Fmu * len(self.slaves))()
@@ -169,6 +204,12 @@ class CompiledLoop:
                       for name, inputs in actuators.items() for slave, k, gain, offset in inputs]
         self._actuations = (_Actuation * max(1, len(actuations)))(*actuations)
         self._loop = loop = _Loop()
+        grade_at = ctypes.addressof(loop) + _Loop.grade.offset
+        self._grade_inputs = (_Copy * max(1, len(grade_inputs)))(*[
+            _Copy(grade_at, _real_at(slave.input_values_at, k), gain, offset)
+            for slave, k, gain, offset in grade_inputs])
+        loop.n_grade_inputs, loop.grade_inputs = len(grade_inputs), ctypes.addressof(self._grade_inputs)
+        loop.controller.grade = grade_at
         loop.n_fmus, loop.fmus = len(self.slaves), ctypes.addressof(self._fmus)
         loop.n_copies, loop.copies = len(copies), ctypes.addressof(self._copies)
         loop.n_actuations, loop.actuations = len(actuations), ctypes.addressof(self._actuations)
@@ -195,28 +236,40 @@ class CompiledLoop:
         loop.n_columns, loop.columns = len(self._columns), ctypes.addressof(self._columns)
 
     def run(self, data: np.ndarray, references: np.ndarray, controller=None, schedule=None,
-            progress=None, duration=None) -> None:
+            cycle=None, grade=0.0, grade_profile=None, progress=None, duration=None) -> None:
         """Steps len(references) macro steps from t = 0: the controller (one of CONTROLLERS, or
         None: the open-loop `schedule`, the throttle [%] per step, no brake) against `references`
-        (the target per step, NaN without one); writes rows 1... of `data` (the recorded
-        columns).  progress(t, duration) is called every half second of wall time.  Raises
-        MasterError (from the slave's check) at the first FMU call that fails; the controller
-        ends in the state the Python loop would leave it in."""
+        (the target per step, NaN without one; a cycle driver's: cycle = the cycle's speed at
+        each step's start and one preview ahead [m/s]) on the road `grade` [rad], or with
+        grade_profile (distances [m], grades [%]) the grade at the distance travelled; writes
+        rows 1... of `data` (the recorded columns).  progress(t, duration) is called every half
+        second of wall time.  Raises MasterError (from the slave's check) at the first FMU call
+        that fails; the controller ends in the state the Python loop would leave it in."""
         n = len(references)
         loop, state = self._loop, self._loop.controller
         if data.shape != (n + 1, loop.n_columns) or not data.flags.c_contiguous:
             raise ValueError(f"data must be a C-contiguous ({n + 1}, {loop.n_columns}) array")
-        references = np.ascontiguousarray(references, dtype=float)
-        state.reference = references.ctypes.data
+        kept = []
+
+        def array(values):
+            kept.append(np.ascontiguousarray(values, dtype=float))
+            return kept[-1].ctypes.data
+        state.reference = array(references)
         loop.rows = data.ctypes.data
+        loop.grade = grade
+        if grade_profile is not None:
+            slave, index, gain, offset = self._distance
+            distances, percents = grade_profile
+            loop.grade_profile = _GradeProfile(len(distances), array(distances), array(percents),
+                                               _real_at(slave.output_values_at, index), gain, offset)
         if controller is None:
             pedals = np.zeros((n, len(ACTUATORS)))
             pedals[:, 0] = schedule
-            state.kind, state.schedule = SCHEDULE, pedals.ctypes.data
+            state.kind, state.schedule = SCHEDULE, array(pedals)
         else:
             kind, field, to_c, from_c = CONTROLLERS[type(controller)]
             state.kind, state.schedule = kind, None
-            setattr(state, field, to_c(controller))
+            setattr(state, field, to_c(controller, array, cycle))
         last_report = clock.perf_counter()
         try:
             for first in range(0, n, CHUNK):

@@ -1,8 +1,10 @@
 /* loop.c - the co-simulation master's hot loop, compiled (cosim/compiled.py sets it up).
  *
  * cosim_run() steps a system whose FMUs fmpy has loaded and initialised, calling them through
- * the function pointers of the libraries fmpy loaded.  Per macro step: the controller writes its
- * actuators (throttle, brake) to their inputs; then per FMU in the system's order its inputs are copied
+ * the function pointers of the libraries fmpy loaded.  Per macro step: the road grade at the
+ * distance travelled (with a grade profile) goes to its inputs; the controller (a schedule, the
+ * PID of Table 7 or the cycle driver) writes its actuators (throttle, brake) to theirs; then per
+ * FMU in the system's order its inputs are copied
  * from the outputs they are connected to, and fmi2SetReal, fmi2DoStep, fmi2GetReal and
  * fmi2GetInteger are called (Gauss-Seidel; in Jacobi order every input is copied before the
  * first FMU steps and every output is got after the last has stepped); then one row of the
@@ -15,6 +17,7 @@
  *
  * Every buffer is owned by the caller; nothing here allocates. */
 #define _POSIX_C_SOURCE 199309L    /* clock_gettime */
+#include <math.h>
 #include <stddef.h>
 #include <time.h>
 #include "fmi2FunctionTypes.h"
@@ -55,9 +58,21 @@ typedef struct {
     int has_previous_error;
 } cosim_pid;
 
+/* The cycle driver; cosim/controller.py's CycleDriver (and its DriverKnowledge) is the
+ * reference: same fields, same arithmetic. */
+typedef struct {
+    double mass, A, B, C, power, tractive_force, brake_force, gravity;  /* what it knows */
+    const double *pedal_torque, *pedal_throttle;  /* the pedal map, torque fraction increasing */
+    size_t n_pedal;
+    double h, preview, ki, hold_brake, stopped;
+    double integral;
+    const double *now, *ahead;      /* [step]: the cycle's speed at the step's start and one
+                                       preview later [m/s] */
+} cosim_driver;
+
 /* The kinds of controller.  A new kind adds its state to cosim_controller and a case to
  * controller_step, with a Python reference in cosim/controller.py. */
-enum { COSIM_SCHEDULE, COSIM_PID };
+enum { COSIM_SCHEDULE, COSIM_PID, COSIM_CYCLE_DRIVER };
 enum { COSIM_THROTTLE, COSIM_BRAKE, COSIM_MAX_ACTUATORS = 4 };   /* actuators[], in % */
 
 /* The controller run once per macro step: it sets reference_now and actuators[]. */
@@ -66,10 +81,12 @@ typedef struct {
     size_t n_actuators;
     const double *reference;        /* [step]: the target (km/h; NaN without one) */
     const double *schedule;         /* COSIM_SCHEDULE: [step * n_actuators + k], actuator k */
-    const fmi2Real *measured;       /* COSIM_PID: the output it reads (the vehicle's speed) */
+    const fmi2Real *measured;       /* the output it reads (the vehicle's speed) */
     double measured_gain, measured_offset;  /* ... to the master's unit (m/s) */
-    double measured_scale;          /* ... and on to the reference's (3.6 km/h per m/s) */
+    double measured_scale;          /* ... and on to the PID's reference (3.6 km/h per m/s) */
+    const double *grade;            /* the road grade of this step [rad] (the driver's) */
     cosim_pid pid;
+    cosim_driver driver;
     double reference_now;           /* this step's reference and actuator values (recorded) */
     double actuators[COSIM_MAX_ACTUATORS];
 } cosim_controller;
@@ -81,6 +98,14 @@ typedef struct {
     double scale, gain, offset;
     fmi2Real *destination;
 } cosim_actuation;
+
+/* The road grade against the distance travelled: grade = atan(percent(distance) / 100). */
+typedef struct {
+    size_t n;                       /* points; 0: no profile, the grade stays as it is */
+    const double *distance, *percent;
+    const fmi2Real *measured;       /* the distance output ... */
+    double gain, offset;            /* ... to metres */
+} cosim_grade_profile;
 
 /* One recorded column: a Real or an Integer value (exactly one of the two is not NULL). */
 typedef struct {
@@ -96,6 +121,10 @@ typedef struct {
     size_t n_actuations;
     const cosim_actuation *actuations;
     cosim_controller controller;
+    cosim_grade_profile grade_profile;
+    double grade;                   /* the road grade of this step [rad] */
+    size_t n_grade_inputs;
+    const cosim_copy *grade_inputs; /* grade -> inputs (the copy's source is `grade`) */
     double step_size;
     int jacobi;
     int profile;                    /* time every FMI call (make bench's profile of a step) */
@@ -114,6 +143,37 @@ typedef struct {
 static double py_max(double a, double b) { return b > a ? b : a; }
 static double py_min(double a, double b) { return b < a ? b : a; }
 
+/* numpy.interp(x, xp, fp) of one x for an increasing xp: its cases and its arithmetic. */
+static double np_interp(double x, const double *xp, const double *fp, size_t n) {
+    size_t low = 0, high = n - 1;
+    double slope, y;
+    if (n == 1)
+        return fp[0];
+    if (x != x)
+        return x;
+    if (x > xp[n - 1] || x == xp[n - 1])
+        return fp[n - 1];
+    if (x < xp[0])
+        return fp[0];
+    while (high - low > 1) {        /* xp[low] <= x < xp[high] */
+        size_t middle = low + (high - low) / 2;
+        if (x >= xp[middle])
+            low = middle;
+        else
+            high = middle;
+    }
+    if (xp[low] == x)
+        return fp[low];
+    slope = (fp[low + 1] - fp[low]) / (xp[low + 1] - xp[low]);
+    y = slope * (x - xp[low]) + fp[low];
+    if (y != y) {                   /* NaN one way: the other */
+        y = slope * (x - xp[low + 1]) + fp[low + 1];
+        if (y != y && fp[low] == fp[low + 1])
+            y = fp[low];
+    }
+    return y;
+}
+
 static double pid_update(cosim_pid *pid, double error) {
     double derivative = pid->has_previous_error ? (error - pid->previous_error) / pid->h : 0.0;
     double base = pid->kp * error + pid->kd * derivative;
@@ -127,6 +187,40 @@ static double pid_update(cosim_pid *pid, double error) {
     return py_min(py_max(base + pid->ki * pid->integral, pid->low), pid->high);
 }
 
+/* The pedals (0...1) for speed v [m/s] on the grade [rad], the cycle's speed now and one
+ * preview ahead: held at a stop, else the feed-forward force split into throttle (through the
+ * inverse pedal map) or brake; the integral grows unless the pedal it acts on is saturated. */
+static void driver_update(cosim_driver *d, double v, double grade, double now, double ahead,
+                          double *throttle, double *brake) {
+    double error = now - v, a_des, rolling, force, fraction;
+    int saturated;
+    if (now <= 0.0 && ahead <= 0.0 && v < d->stopped) {
+        *throttle = 0.0;
+        *brake = d->hold_brake;
+        d->integral = 0.0;
+        return;
+    }
+    a_des = (ahead - v) / d->preview;
+    rolling = (v > d->stopped || ahead > 0.0) ? d->A : 0.0;
+    force = d->mass * (a_des + d->ki * d->integral) + rolling + d->B * v + d->C * v * v
+            + d->mass * d->gravity * sin(grade);
+    if (force >= 0.0) {
+        double available = py_min(d->tractive_force, d->power / py_max(v, d->stopped));
+        fraction = force / available;
+        *throttle = np_interp(py_min(fraction, 1.0), d->pedal_torque, d->pedal_throttle,
+                              d->n_pedal);
+        *brake = 0.0;
+        saturated = fraction >= 1.0 && error > 0.0;
+    } else {
+        fraction = -force / d->brake_force;
+        *throttle = 0.0;
+        *brake = py_min(fraction, 1.0);
+        saturated = fraction >= 1.0 && error < 0.0;
+    }
+    if (!saturated)
+        d->integral += (now - v) * d->h;
+}
+
 static void controller_step(cosim_controller *c, size_t step) {
     size_t k;
     c->reference_now = c->reference[step];
@@ -136,6 +230,14 @@ static void controller_step(cosim_controller *c, size_t step) {
                                     * (c->measured_gain * *c->measured + c->measured_offset));
         c->actuators[COSIM_THROTTLE] = py_max(command, 0.0);
         c->actuators[COSIM_BRAKE] = py_max(-command, 0.0);
+        break;
+    }
+    case COSIM_CYCLE_DRIVER: {   /* its pedals in 0...1, the actuators in % */
+        double throttle, brake;
+        driver_update(&c->driver, c->measured_gain * *c->measured + c->measured_offset, *c->grade,
+                      c->driver.now[step], c->driver.ahead[step], &throttle, &brake);
+        c->actuators[COSIM_THROTTLE] = 100.0 * throttle;
+        c->actuators[COSIM_BRAKE] = 100.0 * brake;
         break;
     }
     default:    /* COSIM_SCHEDULE */
@@ -194,14 +296,16 @@ static fmi2Status get_outputs(cosim_loop *loop, size_t i, double t) {
 
 /* The layout this file was compiled with: sizes[k] = sizeof of each struct, in the order
  * cosim/compiled.py checks them (so that a stale build is refused, not misread). */
-void cosim_layout(size_t sizes[7]) {
+void cosim_layout(size_t sizes[9]) {
     sizes[0] = sizeof(cosim_fmu);
     sizes[1] = sizeof(cosim_copy);
     sizes[2] = sizeof(cosim_pid);
-    sizes[3] = sizeof(cosim_controller);
-    sizes[4] = sizeof(cosim_actuation);
-    sizes[5] = sizeof(cosim_column);
-    sizes[6] = sizeof(cosim_loop);
+    sizes[3] = sizeof(cosim_driver);
+    sizes[4] = sizeof(cosim_controller);
+    sizes[5] = sizeof(cosim_actuation);
+    sizes[6] = sizeof(cosim_grade_profile);
+    sizes[7] = sizeof(cosim_column);
+    sizes[8] = sizeof(cosim_loop);
 }
 
 /* Macro steps first ... end - 1 (the step from t = step * step_size).  Returns fmi2OK, or the
@@ -214,7 +318,14 @@ fmi2Status cosim_run(cosim_loop *loop, size_t first, size_t end) {
         loop->clock_cost = clock_cost();
     for (step = first; step < end; step++) {
         const double t = (double)step * h;
+        const cosim_grade_profile *g = &loop->grade_profile;
         double *row;
+        if (g->n) {
+            loop->grade = atan(np_interp(g->gain * *g->measured + g->offset, g->distance,
+                                         g->percent, g->n) / 100.0);
+            for (k = 0; k < loop->n_grade_inputs; k++)
+                copy(&loop->grade_inputs[k]);
+        }
         controller_step(&loop->controller, step);
         for (k = 0; k < loop->n_actuations; k++) {
             const cosim_actuation *a = &loop->actuations[k];

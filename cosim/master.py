@@ -716,7 +716,7 @@ class CoSimulation:
         schedule = None if steered else scenario.throttle_schedule(times)
         cycle = None if driver is None else (scenario.cycle.speed_at(times),
                                              scenario.cycle.speed_at(times + driver.preview))
-        library = self._compiled_library(controller if driver is None else driver, scenario)
+        library = self._compiled_library(controller if driver is None else driver)
         started = clock.perf_counter()
         self.timing["initialize_s"] = started - self.timing["load_s"] - self._t0
         if library:
@@ -724,8 +724,9 @@ class CoSimulation:
             loop = compiled.CompiledLoop(
                 library, order, self._copies, {"throttle": self._throttle, "brake": self._brake},
                 self._speed, KMH, list(_FIXED_SOURCES) + recorded, h, self.order == "jacobi",
-                self.profile)
-            loop.run(data, references, controller, schedule, progress, duration)
+                self._grade, self._distance, self.profile)
+            loop.run(data, references, controller if driver is None else driver, schedule, cycle,
+                     grade, scenario.grade_profile, progress, duration)
             if self.profile:
                 self.timing["calls_s"] = loop.seconds_in_calls()
                 self.timing["profiling_s"] = loop.profiling_seconds()
@@ -742,15 +743,13 @@ class CoSimulation:
             result["throttle"][:] = np.nan
         return result
 
-    def _compiled_library(self, controller, scenario):
+    def _compiled_library(self, controller):
         """The compiled loop's library if it is to run (loop 'compiled', built, able to run this
-        controller and scenario), else None, with a note of why on the logger (once per reason)."""
+        controller), else None, with a note of why on the logger (once per reason)."""
         if self.loop != "compiled":
             return None
         library, why = compiled.library()
         why = why or compiled.unsupported(controller)
-        if why is None and scenario.grade_profile is not None:
-            why = "a grade profile is looked up in Python"
         if why:
             if why not in _noted:
                 _noted.add(why)

@@ -72,7 +72,7 @@ class Scenario:
         points and held beyond them; the constant grade without a profile."""
         if self.grade_profile is None:
             return self.grade
-        return np.arctan(np.interp(distance, *self.grade_profile) / 100.0)
+        return _atan(np.interp(distance, *self.grade_profile) / 100.0)
 
     def throttle_percent(self, t: float) -> float:
         """The open-loop throttle [%] at time t (held from each point to the next)."""
@@ -105,6 +105,11 @@ class Scenario:
         values = dict(self.__dict__)
         values.update(changes)
         return Scenario(**values)
+
+
+# The C library's arctangent (math.atan, which cosim/loop.c calls too) element by element, not
+# numpy's own: where numpy has vector code for it (AVX-512) it can differ in the last bit.
+_atan = np.vectorize(math.atan, otypes=[float])
 
 
 def _segments(times, t) -> np.ndarray:

@@ -31,9 +31,18 @@ RAMPS = scenarios.parse({"description": "ramps", "duration": 40.0, "surface": "w
                                    "interpolation": "linear"},
                          "controller": {"kp": 25.0, "ki": 0.5, "kd": 0.8, "brake": True}},
                         "<test>", "ramps")
-SCENARIOS = {name: scenarios.load(name) for name in scenarios.available()
-             if not scenarios.load(name).driven}
+# Every shipped scenario, the drive cycles' first 120 s (standing, launches, braking), one of
+# them on the hmmwv set; 200 s of UDDS over a hill (a grade profile read against the distance
+# every step).
+SCENARIOS = {name: scenarios.load(name) for name in scenarios.available()}
+for name, scenario in SCENARIOS.items():
+    if scenario.driven:
+        SCENARIOS[name] = scenario.with_changes(duration=120.0)
 SCENARIOS["ramps"] = RAMPS
+SCENARIOS["hwfet-hmmwv"] = SCENARIOS["hwfet"].with_changes(vehicle="hmmwv")
+SCENARIOS["udds-hill"] = SCENARIOS["udds"].with_changes(
+    duration=200.0,
+    grade_profile=((0.0, 300.0, 400.0, 700.0, 800.0, 5000.0), (0.0, 0.0, 6.0, 6.0, -4.0, 0.0)))
 
 
 def open_loop(duration, time=(0.0,), percent=(0.0,)):
@@ -66,11 +75,13 @@ def test_compiled_loop_gives_the_python_loops_results_to_the_bit(system, scenari
     python = run(system, scenario, "python", order=order, parameters=parameters)
     assert_same_bits(run(system, scenario, "compiled", order=order, parameters=parameters), python)
     # not trivially: the vehicle moves, and in closed loop the PID saturates at both ends
-    assert python["v"].max() > 10.0
+    assert python["v"].max() > 5.0
     if scenario.closed_loop:
         assert python["throttle"].max() == 100.0 and python["throttle"].min() == 0.0
-    if scenario.brake_control:
+    if scenario.brake_control or scenario.driven:
         assert python["brake"].max() > 0.0
+    if scenario.grade_profile is not None:
+        assert python["x"][-1] > 800.0     # over the hill and down again
 
 
 @pytest.fixture(scope="module")
