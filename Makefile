@@ -21,7 +21,7 @@ class_of   = $(word 2,$(subst =, ,$(filter $(1)=%,$(FMU_MODELS))))
 package_of = modelica/$(firstword $(subst ., ,$(call class_of,$(1))))
 EXPORTER   := $(wildcard fmus/*.py fmus/runtime/*.c fmus/runtime/*.h fmus/runtime/fmi2/*.h)
 
-.PHONY: all venv fmus ssp foreign-fmus run verify study cycles lint test bench clean
+.PHONY: all venv fmus ssp foreign-fmus run verify study cycles sweep lint test bench clean
 all: fmus
 
 venv: $(VENV)/.installed
@@ -67,6 +67,11 @@ study: fmus
 # AT vs CVT on the standard drive cycles: 4 cycles x 2 vehicle sets x lock-up off/on x AT/CVT.
 cycles: fmus
 	$(PY) -m cosim.cycle_table
+
+# The example parameter study (studies/where-cvt-wins.toml) on a local Dask cluster, one
+# worker per core: results/sweeps/where-cvt-wins/.
+sweep: fmus
+	$(PY) -m cosim.sweep studies/where-cvt-wins.toml
 
 lint: venv
 	$(VENV)/bin/ruff check .

@@ -287,7 +287,8 @@ class Slave:
 class CoSimulation:
     """The system's FMUs, loaded and connected; `run()` simulates a scenario.
 
-    fmu_dir: where the FMU files are; step: macro step [s]; order: 'gauss-seidel' or 'jacobi';
+    fmu_dir: where the FMU files are (<stem>.fmu, a file or the directory of an FMU already
+    unzipped); step: macro step [s]; order: 'gauss-seidel' or 'jacobi';
     parameters: {'inst.var': value} set before initialisation.
     Raises MasterError for a missing FMU or a port that does not exist."""
 
@@ -317,7 +318,8 @@ class CoSimulation:
                                   "Co-Simulation FMUs; this is FMI "
                                   f"{description.fmiVersion}" + ("" if description.coSimulation
                                                                  else " without Co-Simulation"))
-            unzipped = extract(path, os.path.join(self._work, instance))
+            # a directory is an FMU already unzipped (cosim.sweep's workers unzip each FMU once)
+            unzipped = path if os.path.isdir(path) else extract(path, os.path.join(self._work, instance))
             fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzipped,
                             modelIdentifier=description.coSimulation.modelIdentifier,
                             instanceName=instance)

@@ -104,6 +104,13 @@ def resolve(name_or_path: str) -> str:
     return tomlfiles.resolve(name_or_path, SCENARIO_DIR)
 
 
+def keys() -> list:
+    """Every key a scenario file may have: the top-level keys (tables included) and each
+    table's keys, dotted ('controller.kp')."""
+    return sorted(_TOP_KEYS) + sorted(f"{table}.{key}" for table, allowed in _TABLE_KEYS.items()
+                                      for key in allowed)
+
+
 def load(name_or_path: str) -> Scenario:
     """The scenario of a shipped name (e.g. 'speed-control') or a TOML file path."""
     path, data = tomlfiles.read(name_or_path, SCENARIO_DIR, "scenario", ScenarioError)

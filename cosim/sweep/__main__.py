@@ -1,0 +1,92 @@
+"""python -m cosim.sweep STUDY.toml [--scheduler tcp://HOST:8786 | --workers N] [--resume]
+
+Runs a parameter study (a TOML file, see cosim/sweep/study.py and studies/) on Dask: by
+default on an embedded cluster with one worker process per core, or on the cluster of a
+running Dask scheduler (`dask scheduler`, then `dask worker tcp://HOST:8786` on each machine,
+each with this project installed; the FMU files are sent to the workers).
+
+Results go to results/sweeps/<study>/ (or --out DIR/<study>/): cases.csv (one row per case and
+system, written as the cases finish), heatmap.png, pareto.png, summary.md.  --resume skips the
+cases the table already holds.  Ctrl-C stops and keeps what finished.
+
+Exit status: 0 every case ran and succeeded; 1 the study ran, some cases failed (they are in
+the table with their error); 2 bad arguments, study file or table; 3 no cluster to run on;
+130 interrupted (--resume continues).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from ..master import FMU_DIR
+from .report import ReportError, write_report
+from .runner import RESULTS_DIR, ClusterError, run_study
+from .study import StudyError, load
+from .table import TableError
+
+
+def parse_arguments(argv):
+    parser = argparse.ArgumentParser(prog="python -m cosim.sweep", description=__doc__.split("\n\n")[1],
+                                     epilog=__doc__.split("\n\n", 2)[2],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("study", help="the study file (TOML)")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="a running Dask scheduler, e.g. tcp://HOST:8786 (default: a local cluster)")
+    where.add_argument("--workers", type=int, metavar="N",
+                       help="worker processes of the local cluster (default: one per core)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the study's table: run only the cases it lacks")
+    parser.add_argument("--out", default=RESULTS_DIR,
+                        help="directory of the studies' results (default results/sweeps)")
+    parser.add_argument("--fmu-dir", default=FMU_DIR, help="where the FMU files are (default build/fmus)")
+    parser.add_argument("--quiet", action="store_true", help="no progress line")
+    args = parser.parse_args(argv)
+    if args.workers is not None and not 1 <= args.workers <= 1024:
+        parser.error(f"--workers must be 1 ... 1024 (got {args.workers})")
+    return args
+
+
+def main(argv=None) -> int:
+    args = parse_arguments(argv)
+    try:
+        study = load(args.study, fmu_dir=args.fmu_dir)
+    except StudyError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"{study.name}: {len(study.points)} design points × {len(study.systems)} systems = "
+          f"{len(study.cases)} cases", file=sys.stderr)
+    try:
+        outcome = run_study(study, out=args.out, resume=args.resume, scheduler=args.scheduler,
+                            workers=args.workers, progress=not args.quiet)
+    except (TableError, StudyError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except ClusterError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print("interrupted while starting: no case ran", file=sys.stderr)
+        return 130
+    if outcome.skipped:
+        print(f"{outcome.skipped} cases were already in the table", file=sys.stderr)
+    if outcome.interrupted or outcome.lost:
+        why = "interrupted" if outcome.interrupted else f"{outcome.lost} cases lost (the cluster went away)"
+        print(f"{why}: {outcome.ok + outcome.failed + outcome.skipped} of {outcome.total} cases in "
+              f"{outcome.table}; --resume runs the {outcome.not_run} others", file=sys.stderr)
+        return 130 if outcome.interrupted else 3
+    try:
+        written = write_report(study, outcome.rows, os.path.dirname(outcome.table))
+    except ReportError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    failed = sum(r["status"] != "ok" for r in outcome.rows)
+    print(f"{study.name}: {len(outcome.rows)} cases in {outcome.table}"
+          + (f", {failed} failed (their errors are in the table)" if failed else "")
+          + "; " + ", ".join(os.path.basename(p) for p in written))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,461 @@
+"""Study files: what a sweep runs, read from TOML and checked before anything runs.
+
+    description = "..."
+    scenario = "speed-control"          # the base scenario: a shipped name or a file (relative
+                                        # to the study file); or a factor of its own (below)
+    systems = ["at", "cvt"]             # systems of cosim/systems.toml; each point runs on each
+    step = 0.01                         # macro step [s] (default 0.01)
+    order = "gauss-seidel"              # or "jacobi"
+
+    [design]
+    type = "grid"                       # grid | latin-hypercube (samples, seed) | table (cases)
+
+    [factors]
+    surface = ["dry", "wet", "snow", "ice"]                 # a scenario field
+    grade_percent = { start = 0, stop = 6, step = 3 }       # grade in %, sets the field grade
+    "controller.kp" = { distribution = "uniform", low = 15, high = 35 }
+    "vehicle.chassis.m" = [2400.0, 2900.0, 3400.0]          # an FMU parameter: instance.variable
+
+    [plots]
+    heatmap = ["surface", "grade_percent"]   # the two factors of the heat map (default: the first two)
+    difference = ["at", "cvt"]               # 100 (cvt - at) / at of the metric (default: the first two systems)
+    metric = "fuel_kg"                       # a figure of cosim.summary.summarize
+    pareto = ["time_to_60_kmh_s", "fuel_kg"] # x and y of the scatter; both minimised
+
+A factor is a scenario field (any key a scenario file takes, a table's keys dotted:
+`surface`, `grade`, `controller.kp`, ...; the value replaces the base scenario's and the
+scenario is checked as a file would be), `grade_percent`, `scenario` (the base scenario
+itself), or an FMU parameter by instance and Modelica name (`vehicle.chassis.m`: instance
+`vehicle`, variable `chassis.m`), which every system of the study must have.  A table design
+gives its points as `[[design.cases]]` tables of {factor: value} instead of [factors].
+
+`load(path)` returns a Study with its cases; every problem raises StudyError naming the file
+and the key (an unknown factor with the closest existing names).
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import difflib
+import hashlib
+import json
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field
+
+import numpy as np
+from fmpy import read_model_description
+
+from .. import scenario as scenarios
+from ..master import FMU_DIR, ORDERS, load_systems
+from . import design
+from .design import Distribution, Levels, SpecificationError
+from .worker import Task
+
+TOP_KEYS = ("description", "scenario", "systems", "step", "order", "design", "factors", "plots")
+DESIGN_KEYS = {"grid": {"type"}, "latin-hypercube": {"type", "samples", "seed"},
+               "table": {"type", "cases"}}
+PLOT_KEYS = ("heatmap", "difference", "metric", "pareto")
+DEFAULT_PLOTS = {"metric": "fuel_kg", "pareto": ["time_to_60_kmh_s", "fuel_kg"]}
+BASE = "scenario"            # the factor that chooses the base scenario
+# Factors the sweep converts to a scenario field: name -> (field, conversion, meaning)
+DERIVED = {"grade_percent": ("grade", lambda p: math.atan(p / 100.0),
+                             "road grade in % (100 rise/run), sets grade = atan(p/100) rad")}
+SETTABLE_TYPES = ("Real", "Integer", "Boolean")
+
+
+class StudyError(Exception):
+    """A study file that cannot be run; the message names the file and the key."""
+
+
+@dataclass
+class Factor:
+    name: str          # as written in the study file
+    kind: str          # 'base' (the base scenario), 'field' (a scenario key), 'parameter' (FMU)
+    target: str        # the scenario key or 'instance.variable'
+    spec: object = None     # Levels or Distribution (None in a table design)
+    variables: list = field(default_factory=list)   # a parameter's fmpy ScalarVariable per system
+
+
+@dataclass
+class Case:
+    """One point of the design on one system: one co-simulation, one row of the table."""
+    key: str           # hash of what determines the result (case_key)
+    point: int         # index of the design point (its systems share it)
+    system: str
+    factors: dict      # factor name -> value
+    task: Task
+
+
+@dataclass
+class Study:
+    name: str
+    path: str
+    description: str
+    systems: list
+    step: float
+    order: str
+    design: str
+    factors: list
+    points: list                 # [{factor: value}]
+    cases: list
+    fmus: dict                   # FMU stem -> path of the file the workers get
+    fmu_hashes: dict             # FMU stem -> sha256 of the file
+    plots: dict = field(default_factory=dict)
+
+    def factor_names(self) -> list:
+        return [f.name for f in self.factors]
+
+
+def sha256_file(path: str) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _jsonable(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"cannot hash a {type(value).__name__}")
+
+
+def scenario_content(scenario) -> dict:
+    """What of a Scenario determines a run (all its fields but the file's path)."""
+    content = dataclasses.asdict(scenario)
+    content.pop("path", None)
+    return content
+
+
+def case_key(system: str, factors: dict, base, step: float, order: str, fmu_hashes: dict) -> str:
+    """A hash of everything that determines a case's result: the system, the factor values,
+    the base scenario's content, the macro step and order, and the FMU files' hashes."""
+    payload = {"system": system, "factors": factors, "base_scenario": scenario_content(base),
+               "step": step, "order": order, "fmus": fmu_hashes}
+    text = json.dumps(payload, sort_keys=True, default=_jsonable)
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+class _Reader:
+    """Reads one study file; `fail` raises StudyError with the file and key named."""
+
+    def __init__(self, path: str, fmu_dir: str):
+        self.path, self.fmu_dir = path, fmu_dir
+        self.directory = os.path.dirname(os.path.abspath(path))
+        self._descriptions = {}
+        self._bases = {}
+
+    def fail(self, key, why):
+        raise StudyError(f"{self.path}: '{key}': {why}")
+
+    # ---- the base scenario(s) ----
+    def base_path(self, name: str) -> str:
+        if os.sep in name or name.endswith(".toml"):
+            return name if os.path.isabs(name) else os.path.join(self.directory, name)
+        return scenarios.resolve(name)
+
+    def base(self, key, name):
+        """(raw TOML data, Scenario) of a base scenario name or file."""
+        if not isinstance(name, str) or not name:
+            self.fail(key, f"a scenario is a shipped name ({', '.join(scenarios.available())}) "
+                           f"or a file, not {name!r}")
+        if name not in self._bases:
+            path = self.base_path(name)
+            try:
+                parsed = scenarios.load(path)
+                with open(path, "rb") as f:
+                    raw = tomllib.load(f)
+            except scenarios.ScenarioError as exc:
+                self.fail(key, f"the scenario '{name}' cannot be used: {exc}")
+            self._bases[name] = (raw, parsed)
+        return self._bases[name]
+
+    # ---- FMUs ----
+    def variables(self, stem: str) -> dict:
+        if stem not in self._descriptions:
+            path = os.path.join(self.fmu_dir, stem + ".fmu")
+            if not os.path.exists(path):
+                raise StudyError(f"{path} is missing: run `make fmus` first")
+            description = read_model_description(path)
+            self._descriptions[stem] = {v.name: v for v in description.modelVariables}
+        return self._descriptions[stem]
+
+    @staticmethod
+    def settable(variables: dict) -> list:
+        return [n for n, v in variables.items()
+                if v.causality == "parameter" and v.type in SETTABLE_TYPES]
+
+
+def load(path: str, fmu_dir: str = FMU_DIR) -> Study:
+    """The study of a TOML file, with every case it runs.  Raises StudyError: a file that is
+    missing or not TOML, an unknown key or factor (with the closest names), a bad value,
+    a scenario a factor makes invalid, a duplicate point, a missing FMU."""
+    if not os.path.exists(path):
+        raise StudyError(f"{path}: no such study file")
+    try:
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyError(f"{path}: not valid TOML: {exc}") from None
+    reader = _Reader(path, fmu_dir)
+    fail = reader.fail
+    for key in data:
+        if key not in TOP_KEYS:
+            close = difflib.get_close_matches(key, TOP_KEYS, n=3)
+            fail(key, "unknown key" + (f" (did you mean {', '.join(close)}?)" if close else "")
+                 + f"; a study has {', '.join(TOP_KEYS)}")
+
+    systems_available = load_systems()
+    systems = data.get("systems")
+    if not isinstance(systems, list) or not systems or not all(isinstance(s, str) for s in systems):
+        fail("systems", f"must be a non-empty list of system names ({', '.join(systems_available)})")
+    for name in systems:
+        if name not in systems_available:
+            fail("systems", f"unknown system '{name}' (cosim/systems.toml has "
+                            f"{', '.join(systems_available)})")
+    if len(set(systems)) != len(systems):
+        fail("systems", "a system is listed twice")
+    step = data.get("step", 0.01)
+    if isinstance(step, bool) or not isinstance(step, (int, float)) or not (step > 0 and math.isfinite(step)):
+        fail("step", f"must be a positive number of seconds, not {step!r}")
+    order = data.get("order", "gauss-seidel")
+    if order not in ORDERS:
+        fail("order", f"must be one of {', '.join(ORDERS)}, not {order!r}")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        fail("description", "must be a string")
+
+    stems = sorted({stem for s in systems for _, stem in systems_available[s].instances})
+    fmus = {stem: os.path.join(fmu_dir, stem + ".fmu") for stem in stems}
+    for stem in stems:
+        reader.variables(stem)
+    fmu_hashes = {stem: sha256_file(p) for stem, p in fmus.items()}
+
+    design_table = data.get("design", {"type": "grid"})
+    if not isinstance(design_table, dict):
+        fail("design", "must be a table [design] with a 'type'")
+    kind = design_table.get("type", "grid")
+    if kind not in DESIGN_KEYS:
+        fail("design.type", f"'{kind}' is not one of {', '.join(design.DESIGNS)}")
+    for key in design_table:
+        if key not in DESIGN_KEYS[kind]:
+            fail(f"design.{key}", f"a {kind} design has no '{key}' "
+                                  f"(it takes {', '.join(sorted(DESIGN_KEYS[kind]))})")
+
+    factor_data = data.get("factors", {})
+    if not isinstance(factor_data, dict):
+        fail("factors", "must be a table [factors] of name = levels")
+    if kind == "table":
+        if "factors" in data:
+            fail("factors", "a table design takes its factors from its [[design.cases]]")
+        rows = design_table.get("cases")
+        if not isinstance(rows, list) or not rows or not all(isinstance(r, dict) for r in rows):
+            fail("design.cases", "must be a non-empty array of tables [[design.cases]]")
+        names = list(rows[0])
+        for k, row in enumerate(rows):
+            if set(row) != set(names):
+                fail(f"design.cases[{k}]", f"has the factors {sorted(row)}, the first case {sorted(names)}")
+        factors = [_factor(reader, name, None, systems, systems_available) for name in names]
+        points = [dict(row) for row in rows]
+    else:
+        if not factor_data:
+            fail("factors", "a study needs at least one factor")
+        factors = []
+        for name, spec in factor_data.items():
+            try:
+                parsed = design.parse(spec)
+            except SpecificationError as exc:
+                fail(f"factors.{name}", str(exc))
+            factors.append(_factor(reader, name, parsed, systems, systems_available))
+        specs = {f.name: f.spec for f in factors}
+        try:
+            if kind == "grid":
+                points = design.grid(specs)
+            else:
+                samples, seed = design_table.get("samples"), design_table.get("seed")
+                for key, value, least in (("samples", samples, 1), ("seed", seed, 0)):
+                    if isinstance(value, bool) or not isinstance(value, int) or value < least:
+                        fail(f"design.{key}", f"a latin-hypercube design needs an integer '{key}' "
+                                              f"of at least {least}, not {value!r}")
+                points = design.latin_hypercube(specs, samples, seed)
+        except SpecificationError as exc:
+            fail("design", str(exc))
+    targets = {}
+    for f in factors:
+        if f.target in targets:
+            fail(f"factors.{f.name}", f"sets '{f.target}' as '{targets[f.target]}' does")
+        targets[f.target] = f.name
+    if any(f.kind == "base" for f in factors) and "scenario" in data:
+        fail("scenario", "is also a factor: give the base scenario in one place")
+
+    cases = _cases(reader, data, factors, points, systems, systems_available, step, order,
+                   fmu_hashes, kind)
+    plots = _plots(reader, data.get("plots", {}), factors, systems)
+    name = os.path.splitext(os.path.basename(path))[0]
+    return Study(name=name, path=path, description=description, systems=list(systems), step=step,
+                 order=order, design=kind, factors=factors, points=points, cases=cases,
+                 fmus=fmus, fmu_hashes=fmu_hashes, plots=plots)
+
+
+def _factor(reader, name, spec, systems, systems_available) -> Factor:
+    """The Factor of a name in [factors] (or a table design's column), its levels checked
+    against the FMU variable's type."""
+    key = f"factors.{name}"
+    fail = reader.fail
+    if name == BASE:
+        if isinstance(spec, Distribution):
+            fail(key, "the base scenario is a list of scenarios, not a distribution")
+        for level in (spec.values if spec else ()):
+            reader.base(key, level)
+        return Factor(name, "base", BASE, spec)
+    if name in DERIVED:
+        return Factor(name, "field", DERIVED[name][0], spec)
+    if name in scenarios.keys():
+        return Factor(name, "field", name, spec)
+    instance, _, variable = name.partition(".")
+    having = [s for s in systems if instance in dict(systems_available[s].instances)]
+    if not having or not variable:
+        candidates = scenarios.keys() + list(DERIVED) + [BASE] + [
+            f"{i}.{v}" for s in systems for i, stem in systems_available[s].instances
+            for v in reader.settable(reader.variables(stem))]
+        close = difflib.get_close_matches(name, sorted(set(candidates)), n=5, cutoff=0.5)
+        instances = sorted({i for s in systems for i, _ in systems_available[s].instances})
+        fail(key, "unknown factor: not a scenario field, nor 'grade_percent' or 'scenario', nor an "
+                  f"FMU parameter 'instance.variable' of the instances {', '.join(instances)}"
+                  + (f"; closest: {', '.join(close)}" if close else ""))
+    found = []
+    for system_name in systems:
+        system = systems_available[system_name]
+        stems = dict(system.instances)
+        if instance not in stems:
+            fail(key, f"system '{system_name}' has no instance '{instance}' (its instances: "
+                      f"{', '.join(stems)}); a parameter factor applies to every system of the "
+                      "study: study the others separately")
+        variables = reader.variables(stems[instance])
+        if name == system.surface:
+            fail(key, "is set from the scenario: use the factor 'surface'")
+        if variable not in variables:
+            close = difflib.get_close_matches(variable, reader.settable(variables), n=5, cutoff=0.5)
+            fail(key, f"{stems[instance]}.fmu (instance '{instance}' of system '{system_name}') has "
+                      f"no variable '{variable}'"
+                      + (f"; closest: {', '.join(f'{instance}.{c}' for c in close)}" if close else ""))
+        v = variables[variable]
+        if v.causality != "parameter" or v.type not in SETTABLE_TYPES:
+            fail(key, f"'{variable}' of {stems[instance]}.fmu is a {v.type} of causality "
+                      f"'{v.causality}': only Real, Integer and Boolean parameters can be factors")
+        for level in spec.values if isinstance(spec, Levels) else ():
+            _check_parameter(reader, key, level, v)
+        if isinstance(spec, Distribution) and v.type != "Real":
+            fail(key, f"'{variable}' is {v.type}: give it as a list or a range, not a distribution")
+        found.append(v)
+    return Factor(name, "parameter", name, spec, found)
+
+
+def _check_parameter(reader, key, value, variable):
+    """Raises StudyError unless value suits the FMU variable's type."""
+    kind = design.kind_of(value)
+    ok = {"Real": kind == "number" and math.isfinite(value),
+          "Integer": kind == "number" and isinstance(value, int),
+          "Boolean": kind == "boolean"}[variable.type]
+    if not ok:
+        reader.fail(key, f"{value!r} is not a value of the {variable.type} parameter "
+                         f"'{variable.name}'" + (f" [{variable.unit}]" if getattr(variable, "unit", None) else ""))
+
+
+def _cases(reader, data, factors, points, systems, systems_available, step, order, fmu_hashes, kind):
+    """The cases of the design points on each system, each scenario built and checked."""
+    fixed_base = data.get("scenario", "speed-control")
+    scenarios_built = {}
+    seen = {}
+    cases = []
+    for index, point in enumerate(points):
+        where = f"design.cases[{index}]" if kind == "table" else "factors"
+        base_name, changes, parameters = fixed_base, {}, {}
+        for f in factors:
+            value = point[f.name]
+            if kind == "table":
+                for variable in f.variables:
+                    _check_parameter(reader, f"{where}.{f.name}", value, variable)
+            if f.kind == "base":
+                base_name = value
+            elif f.kind == "field":
+                if f.name in DERIVED:
+                    if design.kind_of(value) != "number":
+                        reader.fail(f"{where}.{f.name}", f"must be a number, not {value!r}")
+                    value = DERIVED[f.name][1](value)
+                changes[f.target] = value
+            else:
+                parameters[f.target] = value
+        raw, base = reader.base("scenario" if "scenario" in data else f"{where}.{BASE}", base_name)
+        signature = json.dumps([base_name, changes], sort_keys=True, default=str)
+        if signature not in scenarios_built:
+            scenarios_built[signature] = _changed_scenario(reader, where, raw, base, changes, step)
+        scenario = scenarios_built[signature]
+        text = design.canonical(point)
+        if text in seen:
+            reader.fail(where, f"design points {seen[text]} and {index} are the same case {point}"
+                        + (" (a latin hypercube over few levels repeats them: use fewer samples "
+                           "or a grid)" if kind == "latin-hypercube" else ""))
+        seen[text] = index
+        for system in systems:
+            hashes = {stem: fmu_hashes[stem] for _, stem in systems_available[system].instances}
+            key = case_key(system, point, base, step, order, hashes)
+            task = Task(system=system, scenario=scenario, parameters=dict(parameters), step=step,
+                        order=order)
+            cases.append(Case(key=key, point=index, system=system, factors=dict(point), task=task))
+    return cases
+
+
+def _changed_scenario(reader, where, raw, base, changes, step):
+    """The base scenario with the factor values put into its TOML data, parsed as a file is."""
+    data = copy.deepcopy(raw)
+    for target, value in changes.items():
+        table, _, key = target.partition(".")
+        if key:
+            if not isinstance(data.setdefault(table, {}), dict):
+                reader.fail(f"{where}.{target}", f"the scenario's '{table}' is not a table")
+            data[table][key] = value
+        else:
+            data[table] = value
+    try:
+        scenario = scenarios.parse(data, base.path, base.name)
+    except scenarios.ScenarioError as exc:
+        shown = ", ".join(f"{k} = {v!r}" for k, v in changes.items())
+        reader.fail(where, f"with {shown} the scenario cannot be used: {exc}")
+    n = round(scenario.duration / step)
+    if n < 1 or abs(n * step - scenario.duration) > 1e-9 * scenario.duration:
+        reader.fail("step", f"{step} s does not divide the duration {scenario.duration} s of the "
+                            f"scenario '{scenario.name}'")
+    return scenario
+
+
+def _plots(reader, table, factors, systems) -> dict:
+    if not isinstance(table, dict):
+        reader.fail("plots", "must be a table [plots]")
+    for key in table:
+        if key not in PLOT_KEYS:
+            reader.fail(f"plots.{key}", f"unknown key (a [plots] table has {', '.join(PLOT_KEYS)})")
+    names = [f.name for f in factors]
+    plots = dict(DEFAULT_PLOTS, heatmap=names[:2], difference=systems[:2])
+    plots.update(table)
+
+    def pair(key, allowed, what, length=(1, 2)):
+        value = plots[key]
+        if not isinstance(value, list) or len(value) not in length or not all(v in allowed for v in value):
+            reader.fail(f"plots.{key}", f"must be a list of {' or '.join(map(str, length))} {what} "
+                                        f"of the study ({', '.join(allowed)}), not {value!r}")
+    if "heatmap" in table:
+        pair("heatmap", names, "factors")
+    if "difference" in table:
+        pair("difference", systems, "systems", length=(2,))
+    for key in ("metric",):
+        if not isinstance(plots[key], str):
+            reader.fail(f"plots.{key}", "must be the name of a figure, e.g. 'fuel_kg'")
+    if not (isinstance(plots["pareto"], list) and len(plots["pareto"]) == 2
+            and all(isinstance(v, str) for v in plots["pareto"])):
+        reader.fail("plots.pareto", "must be two figure names [x, y], e.g. ['time_to_60_kmh_s', 'fuel_kg']")
+    return plots

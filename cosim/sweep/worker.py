@@ -1,0 +1,145 @@
+"""What runs on a Dask worker: the FMU files it is given once, and one case at a time.
+
+`FMUFiles` is a worker plugin that carries the bytes of the study's FMU files; the scheduler
+keeps it and gives it to every worker that joins, a replacement for a dead one included.
+Its setup unzips each FMU once into the worker's local directory; every case on that worker
+then instantiates the FMUs from there (no shared file system, no unzipping per case).
+`run_case(task, plugin)` runs one case there and returns its row: the figures of
+cosim.summary.summarize, the status ('ok', or 'failed' with the error message), the wall
+time and the worker's address.
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import io
+import math
+import os
+import shutil
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from distributed import WorkerPlugin, get_worker
+from fmpy import extract
+
+from .. import summary
+from ..master import HERE, CoSimulation, MasterError, load_systems
+from ..scenario import Scenario
+
+
+@dataclass
+class Task:
+    """What a worker needs to run a case (a few hundred bytes for the shipped scenarios)."""
+    system: str
+    scenario: Scenario
+    parameters: dict          # {'instance.variable': value}
+    step: float
+    order: str
+
+
+def code_digest() -> str:
+    """sha256 of the cosim package's files (code and data): a worker must run the client's."""
+    digest = hashlib.sha256()
+    for directory, subdirectories, files in sorted(os.walk(HERE)):
+        subdirectories[:] = sorted(d for d in subdirectories if d != "__pycache__")
+        for name in sorted(files):
+            if name.endswith((".py", ".toml", ".csv")):
+                path = os.path.join(directory, name)
+                digest.update(os.path.relpath(path, HERE).encode())
+                with open(path, "rb") as f:
+                    digest.update(f.read())
+    return digest.hexdigest()
+
+
+class WorkerSetupError(RuntimeError):
+    """A worker that cannot run the study's cases (a different version of the code)."""
+
+
+class FMUFiles(WorkerPlugin):
+    """The study's FMU files for the workers: {stem: bytes of the .fmu}, unzipped once per
+    worker into <worker local directory>/fmus-<digest>/<stem>.fmu/ (a directory the master
+    loads as it is).  `digest` names the set; registering the same set again is a no-op."""
+    idempotent = True
+
+    def __init__(self, files: dict, digest: str, code: str):
+        self.files, self.digest, self.code = files, digest, code
+        self.name = f"cosim-fmus-{digest[:16]}"
+        self.directory = None
+
+    def setup(self, worker):
+        if code_digest() != self.code:
+            raise WorkerSetupError(
+                f"worker {worker.address} runs another version of the cosim package than the "
+                "client (its files differ): install the same checkout on every worker")
+        directory = os.path.join(worker.local_directory, f"fmus-{self.digest[:16]}")
+        for stem, content in self.files.items():
+            extract(io.BytesIO(content), os.path.join(directory, stem + ".fmu"))
+        self.directory = directory
+        self.files = None         # unzipped: the bytes are no longer needed here
+
+    def teardown(self, worker):
+        if self.directory:
+            shutil.rmtree(self.directory, ignore_errors=True)
+
+
+@functools.cache
+def _systems() -> dict:
+    return load_systems()
+
+
+def figures(result: dict, system: str) -> dict:
+    """The scalar figures of cosim.summary.summarize (the shift events are counted by
+    'shifts'; the system is the row's own column)."""
+    return {key: value for key, value in summary.summarize(result, system).items()
+            if key != "run" and (value is None or isinstance(value, (bool, int, float, str)))}
+
+
+def _non_finite(result: dict):
+    """(signal, time) of the first value that is NaN or infinite, or None."""
+    for name, values in result.items():
+        if name == "v_ref":          # NaN by design in open loop
+            continue
+        bad = np.nonzero(~np.isfinite(values))[0]
+        if len(bad):
+            return name, float(result["time"][bad[0]])
+    return None
+
+
+def simulate_case(task: Task, fmu_dir: str) -> dict:
+    """Runs one case with the FMUs of fmu_dir; returns its row without the worker: the
+    figures and status 'ok', or status 'failed' and 'error' (the master's message, which
+    names the FMU, the call, the time and the FMU's log; or the first non-finite signal).
+    Never raises for a failure of the case itself: a sweep records it and goes on."""
+    started = time.perf_counter()
+    try:
+        cosim = CoSimulation(_systems()[task.system], fmu_dir=fmu_dir, step=task.step,
+                             order=task.order, parameters=task.parameters)
+        result = cosim.run(task.scenario)
+        bad = _non_finite(result)
+        if bad:
+            raise MasterError(f"the signal '{bad[0]}' is not finite from t = {bad[1]:.6g} s")
+        row = dict(figures(result, task.system), status="ok", error="")
+        if any(isinstance(v, float) and not math.isfinite(v) for v in row.values()):
+            raise MasterError("a summary figure is not finite: " + ", ".join(
+                k for k, v in row.items() if isinstance(v, float) and not math.isfinite(v)))
+    except Exception as exc:        # any failure of this case is its result, not the study's
+        message = str(exc) if isinstance(exc, MasterError) else f"{type(exc).__name__}: {exc}"
+        row = {"status": "failed", "error": message}
+    row["wall_time_s"] = time.perf_counter() - started
+    return row
+
+
+def run_case(task: Task, plugin: str) -> dict:
+    """simulate_case on this Dask worker with the FMUs its FMUFiles plugin `plugin` unzipped;
+    the row gets the worker's address."""
+    worker = get_worker()
+    files = worker.plugins.get(plugin)
+    if files is None or not files.directory:
+        row = {"status": "failed", "wall_time_s": 0.0,
+               "error": f"worker {worker.address} has not got the study's FMU files (plugin "
+                        f"{plugin} missing or its setup failed: see the worker's log)"}
+    else:
+        row = simulate_case(task, files.directory)
+    row["worker"] = worker.address
+    return row
