@@ -5,7 +5,9 @@ fmi2SetContinuousStates + fmi2GetDerivatives, timed in C by benchmarks/fmu_timin
 no importer's overhead is counted) and of one fmi2DoStep at 10 ms (Co-Simulation, default
 solver).  Targets from the exporter issue: build < 5 s, derivative evaluation < 2 us.
 Then (benchmarks/vehicle.py) the wall time of the 100 s full-throttle test with each
-whole-vehicle FMU, in Co-Simulation at 10 ms and in Model Exchange with CVode.
+whole-vehicle FMU, in Co-Simulation at 10 ms and in Model Exchange with CVode; the
+co-simulation figures (benchmarks/cosim.py); and the parameter sweep on 1 and 2 Dask workers
+(benchmarks/sweep.py).
 """
 from __future__ import annotations
 
@@ -77,9 +79,10 @@ def main() -> int:
                 continue
             evaluation = "no states" if ns != ns else f"{ns / 1000:.3f}"
             print(f"{stem:<12} {build:9.2f} {evaluation:>17} {us:18.2f}")
-    from benchmarks import cosim, vehicle
+    from benchmarks import cosim, sweep, vehicle
     vehicle.main()
     cosim.main()
+    sweep.main()
     return 0
 
 

@@ -134,13 +134,13 @@ def _range(spec: dict) -> tuple:
 
 def _distribution(spec: dict) -> Distribution:
     kind = spec["distribution"]
-    keys = {"uniform": {"low", "high"}, "normal": {"mean", "sd", "low", "high"}}
+    keys = {"uniform": ("low", "high"), "normal": ("mean", "sd", "low", "high")}
     if kind not in keys:
         raise SpecificationError(f"distribution '{kind}' is not one of {', '.join(keys)}")
-    extra = sorted(set(spec) - keys[kind] - {"distribution"})
+    extra = sorted(set(spec) - set(keys[kind]) - {"distribution"})
     if extra:
         raise SpecificationError(f"a {kind} distribution has no key '{extra[0]}' "
-                                 f"(it takes {', '.join(sorted(keys[kind]))})")
+                                 f"(it takes {', '.join(keys[kind])})")
     values = {key: float(_number(spec, key)) for key in keys[kind]}
     if not values["low"] < values["high"]:
         raise SpecificationError(f"'low' ({values['low']}) must be below 'high' ({values['high']})")

@@ -189,6 +189,28 @@ class _Reader:
         return [n for n, v in variables.items()
                 if v.causality == "parameter" and v.type in SETTABLE_TYPES]
 
+    def parameters(self, instances) -> dict:
+        """{'instance.variable': description} of the settable parameters of (instance, stem)s."""
+        return {f"{instance}.{name}": description for instance, stem in instances
+                for name, description in self.described(stem).items()}
+
+    def described(self, stem) -> dict:
+        """{variable: description} of an FMU's settable parameters."""
+        variables = self.variables(stem)
+        return {name: variables[name].description or "" for name in self.settable(variables)}
+
+
+def closest(name: str, candidates: dict, n: int = 5) -> list:
+    """The names of candidates {name: description} most like `name`: those with the same last
+    component ('body.m' -> 'chassis.m'), those whose description has the word ('mass' ->
+    'chassis.m', "Vehicle mass"), then the most similar spellings."""
+    leaf = name.rsplit(".", 1)[-1].lower()
+    same_leaf = [c for c in candidates if c.rsplit(".", 1)[-1].lower() == leaf]
+    described = [c for c, text in candidates.items()
+                 if len(leaf) >= 3 and leaf in text.lower().replace(",", " ").split()]
+    similar = difflib.get_close_matches(name, list(candidates), n=n, cutoff=0.5)
+    return list(dict.fromkeys(same_leaf + described + similar))[:n]
+
 
 def load(path: str, fmu_dir: str = FMU_DIR) -> Study:
     """The study of a TOML file, with every case it runs.  Raises StudyError: a file that is
@@ -319,11 +341,11 @@ def _factor(reader, name, spec, systems, systems_available) -> Factor:
     instance, _, variable = name.partition(".")
     having = [s for s in systems if instance in dict(systems_available[s].instances)]
     if not having or not variable:
-        candidates = scenarios.keys() + list(DERIVED) + [BASE] + [
-            f"{i}.{v}" for s in systems for i, stem in systems_available[s].instances
-            for v in reader.settable(reader.variables(stem))]
-        close = difflib.get_close_matches(name, sorted(set(candidates)), n=5, cutoff=0.5)
-        instances = sorted({i for s in systems for i, _ in systems_available[s].instances})
+        instances = sorted({pair for s in systems for pair in systems_available[s].instances})
+        candidates = dict.fromkeys(scenarios.keys() + list(DERIVED) + [BASE], "")
+        candidates.update(reader.parameters(instances))
+        close = closest(name, candidates)
+        instances = sorted({i for i, _ in instances})
         fail(key, "unknown factor: not a scenario field, nor 'grade_percent' or 'scenario', nor an "
                   f"FMU parameter 'instance.variable' of the instances {', '.join(instances)}"
                   + (f"; closest: {', '.join(close)}" if close else ""))
@@ -339,10 +361,9 @@ def _factor(reader, name, spec, systems, systems_available) -> Factor:
         if name == system.surface:
             fail(key, "is set from the scenario: use the factor 'surface'")
         if variable not in variables:
-            close = difflib.get_close_matches(variable, reader.settable(variables), n=5, cutoff=0.5)
+            close = [f"{instance}.{c}" for c in closest(variable, reader.described(stems[instance]))]
             fail(key, f"{stems[instance]}.fmu (instance '{instance}' of system '{system_name}') has "
-                      f"no variable '{variable}'"
-                      + (f"; closest: {', '.join(f'{instance}.{c}' for c in close)}" if close else ""))
+                      f"no variable '{variable}'" + (f"; closest: {', '.join(close)}" if close else ""))
         v = variables[variable]
         if v.causality != "parameter" or v.type not in SETTABLE_TYPES:
             fail(key, f"'{variable}' of {stems[instance]}.fmu is a {v.type} of causality "
@@ -393,7 +414,8 @@ def _cases(reader, data, factors, points, systems, systems_available, step, orde
         raw, base = reader.base("scenario" if "scenario" in data else f"{where}.{BASE}", base_name)
         signature = json.dumps([base_name, changes], sort_keys=True, default=str)
         if signature not in scenarios_built:
-            scenarios_built[signature] = _changed_scenario(reader, where, raw, base, changes, step)
+            names = {f.target: f.name for f in factors if f.kind == "field"}
+            scenarios_built[signature] = _changed_scenario(reader, where, raw, base, changes, names, step)
         scenario = scenarios_built[signature]
         text = design.canonical(point)
         if text in seen:
@@ -410,27 +432,43 @@ def _cases(reader, data, factors, points, systems, systems_available, step, orde
     return cases
 
 
-def _changed_scenario(reader, where, raw, base, changes, step):
-    """The base scenario with the factor values put into its TOML data, parsed as a file is."""
+def _with_changes(raw: dict, changes: dict) -> dict:
+    """A copy of a scenario's TOML data with {key or 'table.key': value} put in."""
     data = copy.deepcopy(raw)
     for target, value in changes.items():
         table, _, key = target.partition(".")
         if key:
-            if not isinstance(data.setdefault(table, {}), dict):
-                reader.fail(f"{where}.{target}", f"the scenario's '{table}' is not a table")
-            data[table][key] = value
+            if not isinstance(data.get(table, {}), dict):
+                raise scenarios.ScenarioError(f"'{table}' is not a table, '{target}' cannot be set")
+            data.setdefault(table, {})[key] = value
         else:
             data[table] = value
+    return data
+
+
+def _changed_scenario(reader, where, raw, base, changes, names, step):
+    """The base scenario with the factor values (changes: {target: value}; names: {target:
+    factor name}) put into its TOML data and parsed as a file is."""
     try:
-        scenario = scenarios.parse(data, base.path, base.name)
+        scenario = scenarios.parse(_with_changes(raw, changes), base.path, base.name)
     except scenarios.ScenarioError as exc:
-        shown = ", ".join(f"{k} = {v!r}" for k, v in changes.items())
-        reader.fail(where, f"with {shown} the scenario cannot be used: {exc}")
+        culprits = [t for t in changes if not _parses(raw, {t: changes[t]}, base)] or list(changes)
+        shown = ", ".join(f"{names[t]} = {changes[t]!r}" for t in culprits)
+        reader.fail(f"{where}.{names[culprits[0]]}" if len(culprits) == 1 else where,
+                    f"with {shown} the scenario '{base.name}' cannot be used: {exc}")
     n = round(scenario.duration / step)
     if n < 1 or abs(n * step - scenario.duration) > 1e-9 * scenario.duration:
         reader.fail("step", f"{step} s does not divide the duration {scenario.duration} s of the "
                             f"scenario '{scenario.name}'")
     return scenario
+
+
+def _parses(raw, changes, base) -> bool:
+    try:
+        scenarios.parse(_with_changes(raw, changes), base.path, base.name)
+    except scenarios.ScenarioError:
+        return False
+    return True
 
 
 def _plots(reader, table, factors, systems) -> dict:

@@ -1,0 +1,175 @@
+"""cosim.sweep on a local Dask cluster: the rows are those of the same cases run one by one
+in-process, to the last bit; a failing case is recorded with its message and the study goes
+on; Ctrl-C keeps what finished and --resume completes the table without a duplicate; the
+table survives a torn last line; each worker unzips the FMUs once, not per case."""
+import os
+import signal
+import subprocess
+import time
+
+import pytest
+from conftest import project_fmu
+from sweep_helpers import FMU_DIR, ROOT, data_rows, read_table, run_sweep, sweep_command, write_study
+
+from cosim import scenario as scenarios
+from cosim.master import CoSimulation, load_systems
+from cosim.summary import summarize
+from cosim.sweep import TableError, load, run_study, table_path
+from cosim.sweep.table import Table
+from cosim.sweep.worker import FMUFiles, Task, code_digest, simulate_case
+
+
+@pytest.fixture(autouse=True)
+def fmus():
+    for stem in ("EngineTC", "ATGearbox", "CVT", "Vehicle"):
+        project_fmu(stem)
+
+
+def expected_cell(value) -> str:
+    return "" if value is None else repr(value)
+
+
+def test_local_cluster_rows_are_the_in_process_runs_to_the_bit(tmp_path):
+    path = write_study(str(tmp_path), 'systems = ["at", "cvt"]\n[factors]\nsurface = ["dry", "snow"]\n'
+                                      '"vehicle.chassis.m" = [2400.0, 3400.0]\n')
+    study = load(path, fmu_dir=FMU_DIR)
+    assert len(study.cases) == 8
+    outcome = run_study(study, out=str(tmp_path / "results"), workers=2, progress=False)
+    assert (outcome.ok, outcome.failed, outcome.total) == (8, 0, 8)
+    rows = read_table(table_path(study, str(tmp_path / "results")))
+    assert len(rows) == 8 and len({r["case"] for r in rows}) == 8
+    assert {r["case"] for r in rows} == {c.key for c in study.cases}
+    assert all(r["worker"].startswith("tcp://127.0.0.1:") for r in rows)
+
+    # the same cases, one by one in this process, through the master's public API
+    systems = load_systems()
+    base = scenarios.load(os.path.join(str(tmp_path), "short.toml"))
+    for row in rows:
+        cosim = CoSimulation(systems[row["system"]], fmu_dir=FMU_DIR,
+                             parameters={"vehicle.chassis.m": float(row["vehicle.chassis.m"])})
+        expected = summarize(cosim.run(base.with_changes(surface=row["surface"])), row["system"])
+        figures = {k: v for k, v in expected.items() if k not in ("run", "shift_events")}
+        assert set(figures) <= set(row)
+        for key, value in figures.items():
+            assert row[key] == expected_cell(value), (row["system"], row["surface"], key)
+        assert row["status"] == "ok" and row["error"] == ""
+
+
+def test_a_failing_case_is_recorded_with_its_message_and_the_study_goes_on(tmp_path):
+    # a zero wheel radius makes the Vehicle FMU's equations fail (not finite)
+    path = write_study(str(tmp_path), 'systems = ["at"]\n[factors]\n"vehicle.chassis.R" = [0.465, 0.0, 0.5]\n')
+    out = str(tmp_path / "results")
+    done = run_sweep(path, "--out", out, "--workers", "2", "--quiet")
+    assert done.returncode == 1, done.stderr
+    assert "1 failed" in done.stdout
+    rows = {r["vehicle.chassis.R"]: r for r in read_table(os.path.join(out, "study", "cases.csv"))}
+    assert rows["0.0"]["status"] == "failed"
+    assert "FMU 'vehicle' (Vehicle)" in rows["0.0"]["error"] and "not finite" in rows["0.0"]["error"]
+    assert rows["0.0"]["fuel_kg"] == ""
+    assert rows["0.465"]["status"] == rows["0.5"]["status"] == "ok"
+    assert float(rows["0.5"]["fuel_kg"]) > 0
+    assert "## Failed cases" in open(os.path.join(out, "study", "summary.md")).read()
+
+
+def test_ctrl_c_keeps_what_finished_and_resume_completes_the_table(tmp_path):
+    path = write_study(str(tmp_path), 'systems = ["at", "cvt"]\n[factors]\n'
+                                      '"vehicle.chassis.m" = { start = 2400.0, stop = 3400.0, num = 12 }\n',
+                       duration=20.0)
+    out = str(tmp_path / "results")
+    table = os.path.join(out, "study", "cases.csv")
+    # a new session, as a terminal's foreground job: Ctrl-C reaches the whole process group
+    process = subprocess.Popen(sweep_command(path, "--out", out, "--workers", "2", "--quiet"), cwd=ROOT,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while data_rows(table) < 3 and time.monotonic() < deadline and process.poll() is None:
+            time.sleep(0.02)
+        os.killpg(process.pid, signal.SIGINT)
+        _, stderr = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+    assert process.returncode == 130, stderr
+    assert "interrupted" in stderr and "--resume" in stderr and "Traceback" not in stderr
+    first = read_table(table)
+    assert 3 <= len(first) < 24
+    with open(table, "rb") as f:
+        interrupted_content = f.read()
+
+    done = run_sweep(path, "--out", out, "--workers", "2", "--resume", "--quiet")
+    assert done.returncode == 0, done.stderr
+    assert f"{len(first)} cases were already in the table" in done.stderr
+    rows = read_table(table)
+    study = load(path, fmu_dir=FMU_DIR)
+    assert sorted(r["case"] for r in rows) == sorted(c.key for c in study.cases)   # all, once
+    with open(table, "rb") as f:
+        assert f.read().startswith(interrupted_content)     # the finished rows kept as they were
+
+    # a changed study does not resume into the old table
+    with open(path, "a") as f:
+        f.write('"controller.kp" = [20.0]\n')
+    refused = run_sweep(path, "--out", out, "--resume", "--quiet")
+    assert refused.returncode == 2 and "are not those of this study" in refused.stderr
+
+
+def test_table_drops_a_torn_last_line_and_keeps_exact_values(tmp_path):
+    path = str(tmp_path / "cases.csv")
+    table = Table(path, ["surface"], resume=False)
+    rows = [{"case": "a1", "point": 0, "system": "at", "surface": "dry", "status": "ok",
+             "fuel_kg": 0.1 + 0.2, "time_to_90_kmh_s": None, "shifts": 4, "wall_time_s": 1e-300,
+             "worker": "tcp://127.0.0.1:1", "error": ""},
+            {"case": "b2", "point": 1, "system": "at", "surface": "wet", "status": "failed",
+             "wall_time_s": 0.5, "worker": "tcp://127.0.0.1:1", "error": "line one\nline two"}]
+    table.append(rows[:1])
+    table.append(rows[1:])
+    table.close()
+    with open(path, "ab") as f:
+        f.write(b"c3,2,at,snow,ok,0.2")              # a row cut short by a crash
+    again = Table(path, ["surface"], resume=True)
+    try:
+        assert again.dropped_torn_line
+        assert [r["case"] for r in again.rows] == ["a1", "b2"]
+        assert again.rows[0]["fuel_kg"] == 0.1 + 0.2 and again.rows[0]["time_to_90_kmh_s"] is None
+        assert again.rows[0]["shifts"] == 4 and again.rows[0]["wall_time_s"] == 1e-300
+        assert again.rows[1]["error"] == "line one | line two"
+    finally:
+        again.close()
+    with pytest.raises(TableError, match="are not those of this study"):
+        Table(path, ["grade"], resume=True)
+    with pytest.raises(TableError, match="another sweep"):
+        first = Table(path, ["surface"], resume=True)
+        try:
+            Table(path, ["surface"], resume=True)
+        finally:
+            first.close()
+
+
+def test_each_worker_unzips_the_fmus_once_and_cases_never_unzip(tmp_path, monkeypatch):
+    stems = ("EngineTC", "ATGearbox", "Vehicle")
+    files = {stem: open(os.path.join(FMU_DIR, stem + ".fmu"), "rb").read() for stem in stems}
+    plugin = FMUFiles(files, "0123456789abcdef" * 4, code_digest())
+
+    class Worker:        # what the plugin uses of a distributed.Worker
+        address, local_directory = "tcp://127.0.0.1:1", str(tmp_path)
+    plugin.setup(Worker())
+    assert sorted(os.listdir(plugin.directory)) == sorted(s + ".fmu" for s in stems)
+    assert all(os.path.isdir(os.path.join(plugin.directory, s + ".fmu", "binaries")) for s in stems)
+
+    import cosim.master
+
+    def no_unzipping(*args, **kwargs):
+        raise AssertionError("a case unzipped an FMU")
+    monkeypatch.setattr(cosim.master, "extract", no_unzipping)
+    scenario = scenarios.load(write_study(str(tmp_path), "") and os.path.join(str(tmp_path), "short.toml"))
+    for mass in (2400.0, 3000.0):
+        row = simulate_case(Task("at", scenario, {"vehicle.chassis.m": mass}, 0.01, "gauss-seidel"),
+                            plugin.directory)
+        assert row["status"] == "ok", row["error"]
+    plugin.teardown(Worker())
+    assert not os.path.exists(plugin.directory)
+
+    stale = FMUFiles(files, "f" * 64, "another version")
+    with pytest.raises(RuntimeError, match="another version of the cosim package"):
+        stale.setup(Worker())
