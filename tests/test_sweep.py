@@ -173,3 +173,31 @@ def test_each_worker_unzips_the_fmus_once_and_cases_never_unzip(tmp_path, monkey
     stale = FMUFiles(files, "f" * 64, "another version")
     with pytest.raises(RuntimeError, match="another version of the cosim package"):
         stale.setup(Worker())
+
+
+def test_a_case_that_kills_its_worker_twice_is_a_failed_row_and_a_lost_one_no_row():
+    from distributed import KilledWorker
+
+    from cosim.sweep.runner import _result
+
+    class Future:
+        def __init__(self, error):
+            self.error = error
+
+        def result(self):
+            raise self.error
+    from types import SimpleNamespace
+    row = _result(Future(KilledWorker("case-abc", SimpleNamespace(address="tcp://127.0.0.1:1"), 1)))
+    assert row["status"] == "failed" and "died, 2 times" in row["error"]
+    assert _result(Future(OSError("scheduler gone"))) is None    # not the case's fault: rerun by --resume
+
+
+def test_a_fresh_run_keeps_the_previous_table(tmp_path):
+    path = str(tmp_path / "cases.csv")
+    table = Table(path, ["surface"], resume=False)
+    table.append([{"case": "a1", "point": 0, "system": "at", "surface": "dry", "status": "ok",
+                   "wall_time_s": 1.0, "worker": "w", "error": ""}])
+    table.close()
+    Table(path, ["surface"], resume=False).close()
+    assert [r["case"] for r in read_table(str(tmp_path / "cases.previous.csv"))] == ["a1"]
+    assert read_table(path) == []

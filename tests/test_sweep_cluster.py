@@ -34,7 +34,8 @@ def scheduler(tmp_path_factory):
         project_fmu(stem)
     directory = tmp_path_factory.mktemp("dask-cluster")
     scheduler_file = directory / "scheduler.json"
-    env = dict(os.environ, DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="1")
+    env = dict(os.environ, DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="1",
+               DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED="False")
     processes, logs = [], []
 
     def start(name, arguments):

@@ -9,10 +9,11 @@
 - runner.py runs the cases on a cluster and appends them to the table (table.py) as they
   finish; report.py draws the heat map and the Pareto scatter and writes the summary.
 """
-from .report import ReportError, write_report
+# (the plots, cosim.sweep.report, are not imported here: the workers import this package and
+# need no matplotlib)
 from .runner import ClusterError, Outcome, run_study, table_path
 from .study import Study, StudyError, load
 from .table import TableError
 
-__all__ = ["ClusterError", "Outcome", "ReportError", "Study", "StudyError", "TableError", "load",
-           "run_study", "table_path", "write_report"]
+__all__ = ["ClusterError", "Outcome", "Study", "StudyError", "TableError", "load", "run_study",
+           "table_path"]

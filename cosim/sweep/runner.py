@@ -30,8 +30,13 @@ from .worker import FMUFiles, code_digest, run_case
 
 RESULTS_DIR = os.path.join(ROOT, "results", "sweeps")
 IN_FLIGHT_PER_THREAD = 4
-# A case whose worker dies is retried once; dying a second time it is recorded as failed.
-ALLOWED_FAILURES = 1
+# The local cluster's settings (a cluster of machines takes them from its environment, e.g.
+# DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False): a case whose worker dies is retried once,
+# dying a second time it is recorded as failed; no statistical profiler in the workers (it
+# samples the stack every 10 ms, holding the GIL the co-simulation needs: cases ran about 8 %
+# slower with it).
+WORKER_CONFIG = {"distributed.scheduler.allowed-failures": 1,
+                 "distributed.worker.profile.enabled": False}
 
 
 class ClusterError(Exception):
@@ -119,7 +124,7 @@ def dask_client(scheduler: str = None, workers: int = None, wait_s: float = 60.0
             client.close()
         return
     n = workers or len(os.sched_getaffinity(0))
-    with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}), _sigint_ignored():
+    with dask.config.set(WORKER_CONFIG), _sigint_ignored():
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=logging.ERROR)
     try:
@@ -161,8 +166,8 @@ def _result(future) -> dict:
         return future.result()
     except KilledWorker as exc:
         return {"status": "failed", "worker": "", "wall_time_s": None,
-                "error": f"the worker running this case died {ALLOWED_FAILURES + 1} times (does "
-                         f"the case crash the process?): {exc}"}
+                "error": f"every worker running this case died, {exc.allowed_failures + 1} times "
+                         f"(does the case crash the process?): {exc}"}
     except Exception:
         return None
 
