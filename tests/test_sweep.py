@@ -117,6 +117,7 @@ def test_ctrl_c_keeps_what_finished_and_resume_completes_the_table(tmp_path):
 def test_table_drops_a_torn_last_line_and_keeps_exact_values(tmp_path):
     path = str(tmp_path / "cases.csv")
     table = Table(path, ["surface"], resume=False)
+    table.begin()
     rows = [{"case": "a1", "point": 0, "system": "at", "surface": "dry", "status": "ok",
              "fuel_kg": 0.1 + 0.2, "time_to_90_kmh_s": None, "shifts": 4, "wall_time_s": 1e-300,
              "worker": "tcp://127.0.0.1:1", "error": ""},
@@ -195,9 +196,13 @@ def test_a_case_that_kills_its_worker_twice_is_a_failed_row_and_a_lost_one_no_ro
 def test_a_fresh_run_keeps_the_previous_table(tmp_path):
     path = str(tmp_path / "cases.csv")
     table = Table(path, ["surface"], resume=False)
+    table.begin()
     table.append([{"case": "a1", "point": 0, "system": "at", "surface": "dry", "status": "ok",
                    "wall_time_s": 1.0, "worker": "w", "error": ""}])
     table.close()
-    Table(path, ["surface"], resume=False).close()
+    again = Table(path, ["surface"], resume=False)
+    assert [r["case"] for r in read_table(path)] == ["a1"]          # untouched until it begins
+    again.begin()
+    again.close()
     assert [r["case"] for r in read_table(str(tmp_path / "cases.previous.csv"))] == ["a1"]
     assert read_table(path) == []

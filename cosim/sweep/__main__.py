@@ -69,6 +69,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted while starting: no case ran", file=sys.stderr)
         return 130
+    if outcome.dropped_torn_line:
+        print(f"{outcome.table}: its last row was cut short (a crash while writing): dropped",
+              file=sys.stderr)
     if outcome.skipped:
         print(f"{outcome.skipped} cases were already in the table", file=sys.stderr)
     if outcome.interrupted or outcome.lost:

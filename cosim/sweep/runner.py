@@ -57,6 +57,7 @@ class Outcome:
     workers: int = 0
     timing: dict = field(default_factory=dict)    # cluster_s, cases_s
     rows: list = field(default_factory=list)      # the table's rows after the run
+    dropped_torn_line: bool = False               # the table's last row was cut short: dropped
 
     @property
     def not_run(self) -> int:
@@ -179,7 +180,8 @@ def run_study(study, *, out: str = RESULTS_DIR, resume: bool = False, scheduler:
     (the table is another study's, or in use), ClusterError."""
     table = Table(table_path(study, out), study.factor_names(), resume)
     try:
-        outcome = Outcome(table=table.path, total=len(study.cases))
+        outcome = Outcome(table=table.path, total=len(study.cases),
+                          dropped_torn_line=table.dropped_torn_line)
         planned = {case.key for case in study.cases}
         foreign = table.keys() - planned
         if foreign:
@@ -195,6 +197,7 @@ def run_study(study, *, out: str = RESULTS_DIR, resume: bool = False, scheduler:
             with context as active:
                 plugin = install_fmus(active, study)
                 outcome.timing["cluster_s"] = time.perf_counter() - started
+                table.begin()      # (not before: a study that cannot start replaces no table)
                 _execute(active, todo, table, outcome, plugin,
                          Progress(len(todo), enabled=progress))
         outcome.rows = table.rows

@@ -77,9 +77,9 @@ def _lines(rows, columns) -> bytes:
 
 class Table:
     """The table at `path` for a study with these factor names.  resume=True continues the
-    file that is there (its torn last line, if any, dropped); resume=False starts afresh, an
-    existing table kept as <name>.previous.csv.  Raises TableError: another sweep writes the
-    table, or the file there has other factor columns."""
+    file that is there (read now, its torn last line, if any, dropped); resume=False starts
+    afresh when begin() is called, an existing table kept as <name>.previous.csv.  Raises
+    TableError: another sweep writes the table, or the file there has other factor columns."""
 
     def __init__(self, path: str, factors: list, resume: bool):
         self.path = path
@@ -87,6 +87,7 @@ class Table:
         self.figures = []
         self.rows = []
         self.dropped_torn_line = False
+        self.resume = resume and os.path.exists(path)
         os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
         self._lock = open(path + ".lock", "w")
         try:
@@ -95,12 +96,18 @@ class Table:
             self._lock.close()
             raise TableError(f"{path}: another sweep is writing this table") from None
         self._fd = None
-        if resume and os.path.exists(path):
+        if self.resume:
             self._read()
-        else:
-            if os.path.exists(path):
-                os.replace(path, os.path.splitext(path)[0] + ".previous.csv")
-            self._rewrite()
+
+    def begin(self):
+        """Opens the table for rows: the file read continues; otherwise a new table (header
+        only) replaces whatever is there, kept as <name>.previous.csv."""
+        if self.resume:
+            self._open()
+            return
+        if os.path.exists(self.path):
+            os.replace(self.path, os.path.splitext(self.path)[0] + ".previous.csv")
+        self._rewrite()
 
     @property
     def columns(self) -> list:
@@ -130,7 +137,6 @@ class Table:
             if len(record) != len(header):
                 raise TableError(f"{self.path}:{number}: {len(record)} cells for {len(header)} columns")
             self.rows.append({c: value_of(t, c) for c, t in zip(header, record)})
-        self._open()
 
     def _open(self):
         if self._fd is not None:
