@@ -251,6 +251,11 @@ def load(path: str, fmu_dir: str = FMU_DIR) -> Study:
     if not isinstance(description, str):
         fail("description", "must be a string")
 
+    for name in systems:
+        for instance, source in systems_available[name].instances:
+            if os.sep in source or source.endswith(".fmu") or systems_available[name].archive:
+                fail("systems", f"system '{name}': the FMU of '{instance}' is the file {source}; a "
+                                "sweep runs systems whose FMUs are in the FMU directory (by stem)")
     stems = sorted({stem for s in systems for _, stem in systems_available[s].instances})
     fmus = {stem: os.path.join(fmu_dir, stem + ".fmu") for stem in stems}
     for stem in stems:
@@ -360,6 +365,7 @@ def _factor(reader, name, spec, systems, systems_available) -> Factor:
         variables = reader.variables(stems[instance])
         if name == system.surface:
             fail(key, "is set from the scenario: use the factor 'surface'")
+        variable = system.map.get(name, name.partition(".")[2])     # the FMU's own name
         if variable not in variables:
             close = [f"{instance}.{c}" for c in closest(variable, reader.described(stems[instance]))]
             fail(key, f"{stems[instance]}.fmu (instance '{instance}' of system '{system_name}') has "
