@@ -3,13 +3,14 @@ AT and CVT alternating, vehicle masses 2400 ... 3400 kg) on a local Dask cluster
 worker processes, and the sweep machinery's cost per case against running the same cases one
 after the other in this process (from FMUs unzipped once, as a worker has them).
 
-The sweep's time is from the first case submitted to the last row written to the table (the
-cluster's start is given apart); the machinery's cost per case is split into the time the
-worker waits between cases (dispatch, result, table) and the case itself running slower in a
-worker process than here.  Targets (issue 10): the machinery's cost
-under 5 % of a case's time; 2 workers at least 1.8x the cases per second of one.  The machine's
-load average is printed with the figures: on a machine shared with other work, the 2-worker
-figure measures the cores left over.
+Each configuration runs one case first (imports and first loads, not counted).  A sweep's time
+is from the first case submitted to the last row written to the table (the cluster's start is
+given apart).  The machinery's cost is given twice: in wall time, and in CPU time (the worker
+process's and this process's, which holds the client and the local scheduler, against the CPU
+time of the same cases here), which other load on the machine disturbs much less.  Targets
+(issue 10): the machinery's cost under 5 % of a case's time; 2 workers at least 1.8x the cases
+per second of one.  On a machine shared with other work the 2-worker figure measures the cores
+left over: the load average is printed with the figures.
 
     python -m benchmarks.sweep
 """
@@ -23,7 +24,8 @@ from fmpy import extract
 
 from cosim.master import FMU_DIR
 from cosim.sweep import load, run_study
-from cosim.sweep.worker import simulate_case
+from cosim.sweep.runner import dask_client, install_fmus
+from cosim.sweep.worker import run_case, simulate_case
 
 POINTS = 10            # design points; each on AT and CVT: 20 cases
 
@@ -36,28 +38,38 @@ def make_study(directory: str):
     return load(path)
 
 
-def in_process(study, directory) -> float:
-    """Wall time of the study's cases run one by one here, the FMUs unzipped once before."""
+def in_process(study, directory) -> tuple:
+    """(wall, CPU) seconds of the study's cases run one by one here, the FMUs unzipped once."""
     unzipped = os.path.join(directory, "unzipped")
     for stem, path in study.fmus.items():
         extract(path, os.path.join(unzipped, stem + ".fmu"))
-    started = time.perf_counter()
+    simulate_case(study.cases[0].task, unzipped)
+    wall, cpu = time.perf_counter(), time.process_time()
     for case in study.cases:
         row = simulate_case(case.task, unzipped)
         if row["status"] != "ok":
             raise RuntimeError(row["error"])
-    return time.perf_counter() - started
+    return time.perf_counter() - wall, time.process_time() - cpu
 
 
-def swept(study, directory, workers) -> tuple:
-    """(seconds for the cases, seconds to start the cluster, the cases' own wall times on the
-    workers summed) of the study on `workers` local worker processes."""
-    outcome = run_study(study, out=os.path.join(directory, f"results-{workers}"), workers=workers,
-                        progress=False)
+def swept(study, directory, workers) -> dict:
+    """Wall and CPU seconds of the study on `workers` local worker processes."""
+    started = time.perf_counter()
+    with dask_client(workers=workers) as client:
+        start = time.perf_counter() - started
+        plugin = install_fmus(client, study)
+        client.gather([client.submit(run_case, study.cases[0].task, plugin, pure=False,
+                                     workers=[w]) for w in client.nthreads()])
+        worker_cpu = client.run(time.process_time)
+        own_cpu = time.process_time()
+        outcome = run_study(study, out=os.path.join(directory, f"results-{workers}"), client=client,
+                            progress=False)
+        own_cpu = time.process_time() - own_cpu
+        worker_cpu = sum(t - worker_cpu[w] for w, t in client.run(time.process_time).items())
     if outcome.ok != len(study.cases):
         raise RuntimeError(f"{outcome.failed} cases failed")
-    return (outcome.timing["cases_s"], outcome.timing["cluster_s"],
-            sum(row["wall_time_s"] for row in outcome.rows))
+    return {"wall": outcome.timing["cases_s"], "start": start, "cpu": worker_cpu + own_cpu,
+            "client_cpu": own_cpu}
 
 
 def main():
@@ -69,25 +81,26 @@ def main():
         study = make_study(directory)
         n = len(study.cases)
         alone = [in_process(study, directory)]
-        one, start_one, busy_one = swept(study, directory, 1)
-        two, start_two, _ = swept(study, directory, 2)
+        one = swept(study, directory, 1)
+        two = swept(study, directory, 2)
         alone.append(in_process(study, directory))
-    per_case = sum(alone) / len(alone) / n
-    overhead = one / n - per_case
+    wall = sum(a[0] for a in alone) / len(alone) / n
+    cpu = sum(a[1] for a in alone) / len(alone) / n
     print(f"\nParameter sweep, {n} cases of the 150 s speed-control test (AT and CVT), "
           f"load average {load_before[0]:.1f} before, {os.getloadavg()[0]:.1f} after "
           f"({os.cpu_count()} cores):")
-    print(f"  in this process, one after the other: {per_case * 1e3:.0f} ms per case "
-          f"({1 / per_case:.2f} cases/s; runs {alone[0]:.2f} / {alone[1]:.2f} s)")
-    print(f"  local cluster, 1 worker:  {n / one:.2f} cases/s (cluster start {start_one:.1f} s)")
-    print(f"  local cluster, 2 workers: {n / two:.2f} cases/s (cluster start {start_two:.1f} s); "
-          f"{one / two:.2f}x one worker (target >= 1.8)")
-    print(f"  sweep machinery per case on 1 worker: {overhead * 1e3:+.1f} ms, "
-          f"{100 * overhead / per_case:+.1f} % of a case (target < 5 %)")
-    idle = one / n - busy_one / n
-    print(f"    of which the worker idle between cases (dispatch, result, table): {idle * 1e3:.1f} ms "
-          f"({100 * idle / per_case:.1f} %); the rest is the case itself running slower in the "
-          f"worker ({busy_one / n * 1e3:.0f} ms there)")
+    print(f"  in this process, one after the other: {wall * 1e3:.0f} ms per case, {cpu * 1e3:.0f} ms "
+          f"CPU ({1 / wall:.2f} cases/s; runs {alone[0][0]:.2f} / {alone[1][0]:.2f} s)")
+    print(f"  local cluster, 1 worker:  {n / one['wall']:.2f} cases/s (cluster start {one['start']:.1f} s)")
+    print(f"  local cluster, 2 workers: {n / two['wall']:.2f} cases/s (cluster start {two['start']:.1f} s); "
+          f"{one['wall'] / two['wall']:.2f}x one worker (target >= 1.8)")
+    overhead = one["wall"] / n - wall
+    print(f"  sweep machinery per case on 1 worker, wall time: {overhead * 1e3:+.1f} ms, "
+          f"{100 * overhead / wall:+.1f} % of a case (target < 5 %)")
+    overhead = one["cpu"] / n - cpu
+    print(f"  the same in CPU time (worker + client and scheduler): {overhead * 1e3:+.1f} ms, "
+          f"{100 * overhead / cpu:+.1f} % of a case's CPU time (of which the client and "
+          f"scheduler {one['client_cpu'] / n * 1e3:.1f} ms)")
 
 
 if __name__ == "__main__":

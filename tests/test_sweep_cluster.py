@@ -34,8 +34,12 @@ def scheduler(tmp_path_factory):
         project_fmu(stem)
     directory = tmp_path_factory.mktemp("dask-cluster")
     scheduler_file = directory / "scheduler.json"
+    # the settings the README gives for a cluster's workers (runner.WORKER_CONFIG)
     env = dict(os.environ, DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="1",
-               DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED="False")
+               DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED="False",
+               DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL="1s",
+               DASK_DISTRIBUTED__WORKER__MEMORY__MONITOR_INTERVAL="1s",
+               DASK_DISTRIBUTED__ADMIN__SYSTEM_MONITOR__INTERVAL="1s")
     processes, logs = [], []
 
     def start(name, arguments):

@@ -34,9 +34,14 @@ IN_FLIGHT_PER_THREAD = 4
 # DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False): a case whose worker dies is retried once,
 # dying a second time it is recorded as failed; no statistical profiler in the workers (it
 # samples the stack every 10 ms, holding the GIL the co-simulation needs: cases ran about 8 %
-# slower with it).
+# slower with it); the event loops' diagnostic tick, the memory monitor and the system monitor
+# once a second instead of every 20, 100 and 500 ms (idle, they cost the client and scheduler
+# 3 % of a core and each worker 2 %; 0.7 % and 0.4 % so).
 WORKER_CONFIG = {"distributed.scheduler.allowed-failures": 1,
-                 "distributed.worker.profile.enabled": False}
+                 "distributed.worker.profile.enabled": False,
+                 "distributed.admin.tick.interval": "1s",
+                 "distributed.worker.memory.monitor-interval": "1s",
+                 "distributed.admin.system-monitor.interval": "1s"}
 
 
 class ClusterError(Exception):
