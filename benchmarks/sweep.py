@@ -38,11 +38,17 @@ def make_study(directory: str):
     return load(path)
 
 
+def unzip(study, directory) -> str:
+    unzipped = os.path.join(directory, "unzipped")
+    if not os.path.exists(unzipped):
+        for stem, path in study.fmus.items():
+            extract(path, os.path.join(unzipped, stem + ".fmu"))
+    return unzipped
+
+
 def in_process(study, directory) -> tuple:
     """(wall, CPU) seconds of the study's cases run one by one here, the FMUs unzipped once."""
-    unzipped = os.path.join(directory, "unzipped")
-    for stem, path in study.fmus.items():
-        extract(path, os.path.join(unzipped, stem + ".fmu"))
+    unzipped = unzip(study, directory)
     simulate_case(study.cases[0].task, unzipped)
     wall, cpu = time.perf_counter(), time.process_time()
     for case in study.cases:
@@ -66,10 +72,26 @@ def swept(study, directory, workers) -> dict:
                             progress=False)
         own_cpu = time.process_time() - own_cpu
         worker_cpu = sum(t - worker_cpu[w] for w, t in client.run(time.process_time).items())
+        ratios = interleaved(client, plugin, study, directory) if workers == 1 else []
     if outcome.ok != len(study.cases):
         raise RuntimeError(f"{outcome.failed} cases failed")
     return {"wall": outcome.timing["cases_s"], "start": start, "cpu": worker_cpu + own_cpu,
-            "client_cpu": own_cpu}
+            "client_cpu": own_cpu, "busy": sum(row["wall_time_s"] for row in outcome.rows),
+            "ratios": ratios}
+
+
+def interleaved(client, plugin, study, directory, rounds=3, count=6) -> list:
+    """Per round, the mean wall time of `count` cases in the worker (its own timing) over that
+    of the same cases here, run one after the other: whether a case runs slower in a worker."""
+    unzipped = unzip(study, directory)
+    cases = study.cases[:count]
+    ratios = []
+    for _ in range(rounds):
+        there = sum(client.submit(run_case, c.task, plugin, pure=False).result()["wall_time_s"]
+                    for c in cases)
+        here = sum(simulate_case(c.task, unzipped)["wall_time_s"] for c in cases)
+        ratios.append(there / here)
+    return ratios
 
 
 def main():
@@ -97,10 +119,16 @@ def main():
     overhead = one["wall"] / n - wall
     print(f"  sweep machinery per case on 1 worker, wall time: {overhead * 1e3:+.1f} ms, "
           f"{100 * overhead / wall:+.1f} % of a case (target < 5 %)")
+    idle = (one["wall"] - one["busy"]) / n
+    print(f"    the worker idle between cases (dispatch, result, table): {idle * 1e3:.1f} ms, "
+          f"{100 * idle / wall:.1f} %; a case in the worker took {one['busy'] / n * 1e3:.0f} ms")
+    print("    a case in the worker against here, interleaved: "
+          + ", ".join(f"{r:.3f}" for r in one["ratios"]))
     overhead = one["cpu"] / n - cpu
     print(f"  the same in CPU time (worker + client and scheduler): {overhead * 1e3:+.1f} ms, "
           f"{100 * overhead / cpu:+.1f} % of a case's CPU time (of which the client and "
-          f"scheduler {one['client_cpu'] / n * 1e3:.1f} ms)")
+          f"scheduler {one['client_cpu'] / n * 1e3:.1f} ms); on 2 workers "
+          f"{two['cpu'] / n * 1e3:.0f} ms CPU per case against {one['cpu'] / n * 1e3:.0f} ms on one")
 
 
 if __name__ == "__main__":
