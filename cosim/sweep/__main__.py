@@ -60,7 +60,7 @@ def main(argv=None) -> int:
     try:
         outcome = run_study(study, out=args.out, resume=args.resume, scheduler=args.scheduler,
                             workers=args.workers, progress=not args.quiet)
-    except (TableError, StudyError) as exc:
+    except TableError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except ClusterError as exc:
@@ -74,7 +74,7 @@ def main(argv=None) -> int:
               file=sys.stderr)
     if outcome.skipped:
         print(f"{outcome.skipped} cases were already in the table", file=sys.stderr)
-    if outcome.interrupted or outcome.lost:
+    if outcome.interrupted or outcome.not_run:
         why = "interrupted" if outcome.interrupted else f"{outcome.lost} cases lost (the cluster went away)"
         print(f"{why}: {outcome.ok + outcome.failed + outcome.skipped} of {outcome.total} cases in "
               f"{outcome.table}; --resume runs the {outcome.not_run} others", file=sys.stderr)

@@ -217,8 +217,8 @@ def _execute(client, todo, table, outcome, plugin, progress):
     flight = {}
     futures = as_completed()
 
-    def threads():
-        return sum(client.nthreads().values())
+    def threads():          # at least one case in flight: with no worker it waits for one
+        return max(sum(client.nthreads().values()), 1)
 
     def submit(count):
         for case in (next(pending, None) for _ in range(count)):
@@ -251,7 +251,7 @@ def _execute(client, todo, table, outcome, plugin, progress):
                 table.append(rows)
             if time.perf_counter() - checked > 5.0:      # the cluster may grow or shrink
                 capacity, checked = threads(), time.perf_counter()
-                outcome.workers = max(outcome.workers, len(client.nthreads()))
+                outcome.workers = len(client.nthreads())
             submit(max(IN_FLIGHT_PER_THREAD * capacity - len(flight), 0))
             progress.show(outcome, outcome.workers)
     except KeyboardInterrupt:
