@@ -118,6 +118,17 @@ def test_grid_study_cases(study_file):
     assert load(path, fmu_dir=FMU_DIR).cases[5].key == study.cases[5].key
 
 
+def test_the_base_scenario_as_a_factor(study_file, tmp_path):
+    study_file("")                       # writes short.toml beside the study
+    path = tmp_path / "two.toml"
+    path.write_text('systems = ["at"]\n[factors]\nscenario = ["short.toml", "full-throttle"]\n'
+                    'surface = ["snow"]\n')
+    study = load(str(path), fmu_dir=FMU_DIR)
+    assert [(c.task.scenario.name, c.task.scenario.duration, c.task.scenario.closed_loop,
+             c.task.scenario.surface) for c in study.cases] == [("short", 10.0, True, "snow"),
+                                                                ("full-throttle", 100.0, False, "snow")]
+
+
 def test_table_and_latin_hypercube_studies(study_file):
     study = load(study_file('systems = ["at"]\n[design]\ntype = "table"\n'
                             '[[design.cases]]\nsurface = "wet"\n"vehicle.chassis.m" = 2500.0\n'
