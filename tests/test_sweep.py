@@ -53,6 +53,7 @@ def test_local_cluster_rows_are_the_in_process_runs_to_the_bit(tmp_path):
         for key, value in figures.items():
             assert row[key] == expected_cell(value), (row["system"], row["surface"], key)
         assert row["status"] == "ok" and row["error"] == ""
+        assert float(row["bond_residual_max"]) < 0.01 and float(row["energy_audit_excess"]) <= 0.01
 
 
 def test_a_failing_case_is_recorded_with_its_message_and_the_study_goes_on(tmp_path):
@@ -68,7 +69,7 @@ def test_a_failing_case_is_recorded_with_its_message_and_the_study_goes_on(tmp_p
     assert rows["0.0"]["fuel_kg"] == ""
     assert rows["0.465"]["status"] == rows["0.5"]["status"] == "ok"
     assert float(rows["0.5"]["fuel_kg"]) > 0
-    assert "## Failed cases" in open(os.path.join(out, "study", "summary.md")).read()
+    assert "## Cases that failed" in open(os.path.join(out, "study", "summary.md")).read()
 
 
 def test_ctrl_c_keeps_what_finished_and_resume_completes_the_table(tmp_path):
@@ -112,6 +113,16 @@ def test_ctrl_c_keeps_what_finished_and_resume_completes_the_table(tmp_path):
         f.write('"controller.kp" = [20.0]\n')
     refused = run_sweep(path, "--out", out, "--resume", "--quiet")
     assert refused.returncode == 2 and "are not those of this study" in refused.stderr
+
+
+def test_a_case_that_breaks_a_physical_law_is_implausible_with_its_figures(tmp_path):
+    # at 0.5 s macro steps the coupling gives the body more energy than the engine gave
+    scenario = scenarios.load(write_study(str(tmp_path), "") and os.path.join(str(tmp_path), "short.toml"))
+    row = simulate_case(Task("at", scenario, {}, 0.5, "gauss-seidel"), FMU_DIR)
+    assert row["status"] == "implausible"
+    assert "more energy than the engine gave" in row["error"]
+    assert row["energy_audit_excess"] > 0.01 and row["fuel_kg"] > 0
+    assert simulate_case(Task("at", scenario, {}, 0.01, "gauss-seidel"), FMU_DIR)["status"] == "ok"
 
 
 def test_table_drops_a_torn_last_line_and_keeps_exact_values(tmp_path):

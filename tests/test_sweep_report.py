@@ -60,4 +60,4 @@ def test_a_failed_case_leaves_its_point_out_and_is_listed(study, tmp_path):
     rows[1].update(status="failed", fuel_kg=None, error="FMU 'vehicle' (Vehicle) returned Error")
     assert len(point_values(study, rows)) == 7
     summary = open(write_report(study, rows, str(tmp_path))[-1]).read()
-    assert "## Failed cases" in summary and "returned Error" in summary
+    assert "## Cases that failed" in summary and "| failed | FMU 'vehicle' (Vehicle) returned Error |" in summary

@@ -9,9 +9,9 @@ Results go to results/sweeps/<study>/ (or --out DIR/<study>/): cases.csv (one ro
 system, written as the cases finish), heatmap.png, pareto.png, summary.md.  --resume skips the
 cases the table already holds.  Ctrl-C stops and keeps what finished.
 
-Exit status: 0 every case ran and succeeded; 1 the study ran, some cases failed (they are in
-the table with their error); 2 bad arguments, study file or table; 3 no cluster to run on;
-130 interrupted (--resume continues).
+Exit status: 0 every case ran and succeeded; 1 the study ran, some cases failed or are not
+physically plausible (cosim/plausibility.py; they are in the table with their error); 2 bad
+arguments, study file or table; 3 no cluster to run on; 130 interrupted (--resume continues).
 """
 from __future__ import annotations
 
@@ -85,8 +85,10 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     failed = sum(r["status"] != "ok" for r in outcome.rows)
+    implausible = sum(r["status"] == "implausible" for r in outcome.rows)
     print(f"{study.name}: {len(outcome.rows)} cases in {outcome.table}"
-          + (f", {failed} failed (their errors are in the table)" if failed else "")
+          + (f", {failed} failed ({implausible} not physically plausible; the errors are in the "
+             "table)" if failed else "")
           + "; " + ", ".join(os.path.basename(p) for p in written))
     return 1 if failed else 0
 

@@ -184,7 +184,7 @@ def summary_markdown(study, rows, values: dict) -> str:
     lines = [f"# Study `{study.name}`", "", study.description, "",
              f"{len(study.points)} design points ({study.design}) × {len(study.systems)} systems "
              f"({', '.join(study.systems)}) = {len(study.cases)} cases; in the table {len(rows)}: "
-             f"{len(ok)} ok, {len(failed)} failed. Factors: "
+             f"{len(ok)} ok, {len(failed)} failed or not physically plausible. Factors: "
              + ", ".join(f"`{f}`" for f in study.factor_names()) + "."]
     title, label = _what(study)
     if values:
@@ -225,12 +225,13 @@ def summary_markdown(study, rows, values: dict) -> str:
             lines.append(f"| {r['system']} | " + " | ".join(_label(r[f]) for f in study.factor_names())
                          + f" | {pairs[k][0]:.4g} | {pairs[k][1]:.4g} |")
     if failed:
-        lines += ["", "## Failed cases", "", "| system | " + " | ".join(study.factor_names()) + " | error |",
-                  "|---|" + "---|" * (len(study.factor_names()) + 1)]
+        lines += ["", "## Cases that failed or are not physically plausible", "",
+                  "| system | " + " | ".join(study.factor_names()) + " | status | error |",
+                  "|---|" + "---|" * (len(study.factor_names()) + 2)]
         for r in failed:
             error = (r.get("error") or "").replace("|", "/")
             lines.append(f"| {r['system']} | " + " | ".join(_label(r[f]) for f in study.factor_names())
-                         + f" | {error[:300]} |")
+                         + f" | {r['status']} | {error[:300]} |")
     return "\n".join(lines) + "\n"
 
 

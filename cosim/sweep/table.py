@@ -1,10 +1,11 @@
 """The results table of a study: a CSV file with one row per case and system, written as the
 cases finish, so that a crash, a killed worker or Ctrl-C loses at most the cases in flight.
 
-Columns: case (the case's hash), point (the design point), system, one per factor, status,
-the figures of cosim.summary.summarize (in the order it gives them), wall_time_s, worker,
-error.  Numbers are written exactly (repr: they read back to the same bits), booleans as
-true/false, an absent figure (a speed never reached) as an empty cell.
+Columns: case (the case's hash), point (the design point), system, one per factor, status
+(ok, failed, implausible), the figures of cosim.summary.summarize (in the order it gives
+them) and of the physical checks, wall_time_s, worker, error.  Numbers are written exactly
+(repr: they read back to the same bits), booleans as true/false, an absent figure (a speed
+never reached) as an empty cell.
 
 How a row is made durable: finished rows are appended as complete lines with one os.write on
 a file opened for appending, then fsync.  A process killed in the middle leaves at most a torn

@@ -23,7 +23,7 @@ import numpy as np
 from distributed import WorkerPlugin, get_worker
 from fmpy import extract
 
-from .. import summary
+from .. import plausibility, summary
 from ..master import HERE, CoSimulation, MasterError, load_systems
 from ..scenario import Scenario
 
@@ -95,6 +95,20 @@ def figures(result: dict, system: str) -> dict:
             if key != "run" and (value is None or isinstance(value, (bool, int, float, str)))}
 
 
+def physical_checks(result: dict, cosim, grade: float) -> tuple:
+    """(figures, failures) of cosim.plausibility's checks of a run: the largest energy
+    residual of the power bonds between FMUs (of the energy each carried), the vehicle's energy
+    audit (the largest excess of the body's energy over the engine's work, of that work; the
+    share of the work the body took) and the power-limited speed."""
+    checks = plausibility.check(result, cosim, grade)
+    vehicle = checks["vehicle"] or {}
+    figures = {"bond_residual_max": max((b["relative"] for b in checks["bonds"]), default=None),
+               "energy_audit_excess": vehicle.get("audit_excess"),
+               "body_energy_share": vehicle.get("body_share"),
+               "power_limited_speed_kmh": vehicle.get("power_limited_speed_kmh")}
+    return figures, checks["failures"]
+
+
 def _non_finite(result: dict):
     """(signal, time) of the first value that is NaN or infinite, or None."""
     for name, values in result.items():
@@ -108,9 +122,11 @@ def _non_finite(result: dict):
 
 def simulate_case(task: Task, fmu_dir: str) -> dict:
     """Runs one case with the FMUs of fmu_dir; returns its row without the worker: the
-    figures and status 'ok', or status 'failed' and 'error' (the master's message, which
-    names the FMU, the call, the time and the FMU's log; or the first non-finite signal).
-    Never raises for a failure of the case itself: a sweep records it and goes on."""
+    figures and the physical checks' figures with status 'ok'; the same with status
+    'implausible' and the checks that failed as 'error'; or status 'failed' and 'error' (the
+    master's message, which names the FMU, the call, the time and the FMU's log; or the first
+    non-finite signal).  Never raises for a failure of the case itself: a sweep records it and
+    goes on."""
     started = time.perf_counter()
     try:
         cosim = CoSimulation(_systems()[task.system], fmu_dir=fmu_dir, step=task.step,
@@ -119,10 +135,13 @@ def simulate_case(task: Task, fmu_dir: str) -> dict:
         bad = _non_finite(result)
         if bad:
             raise MasterError(f"the signal '{bad[0]}' is not finite from t = {bad[1]:.6g} s")
-        row = dict(figures(result, task.system), status="ok", error="")
+        row = figures(result, task.system)
+        checked, failures = physical_checks(result, cosim, task.scenario.grade)
+        row.update(checked)
         if any(isinstance(v, float) and not math.isfinite(v) for v in row.values()):
             raise MasterError("a summary figure is not finite: " + ", ".join(
                 k for k, v in row.items() if isinstance(v, float) and not math.isfinite(v)))
+        row.update(status="implausible" if failures else "ok", error="; ".join(failures))
     except Exception as exc:        # any failure of this case is its result, not the study's
         message = str(exc) if isinstance(exc, MasterError) else f"{type(exc).__name__}: {exc}"
         row = {"status": "failed", "error": message}
