@@ -69,7 +69,8 @@ def main() -> int:
         for fmu in fmus:
             stem = os.path.splitext(os.path.basename(fmu))[0]
             started = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "fmus", "build", "modelica/HMMWV",
+            # the package directory is the class's top-level package (as the Makefile's package_of)
+            subprocess.run([sys.executable, "-m", "fmus", "build", "modelica/" + classes[stem].split(".")[0],
                             classes[stem], "-o", os.path.join(work, stem + ".fmu")],
                            cwd=ROOT, check=True, capture_output=True)
             build = time.perf_counter() - started
