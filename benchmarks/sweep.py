@@ -1,7 +1,8 @@
 """Sweep figures for `make bench`: cases per second of the speed-control test (150 s at 10 ms,
-AT and CVT alternating, vehicle masses 2400 ... 3400 kg) on a local Dask cluster of 1 and of 2
-worker processes, and the sweep machinery's cost per case against running the same cases one
-after the other in this process (from FMUs unzipped once, as a worker has them).
+AT and CVT alternating, the paper's vehicle with payloads 0 ... 1000 kg) on a local Dask
+cluster of 1 and of 2 worker processes, and the sweep machinery's cost per case against running
+the same cases one after the other in this process (from FMUs unzipped once, as a worker has
+them).
 
 Each configuration runs one case first (imports and first loads, not counted).  A sweep's time
 is from the first case submitted to the last row written to the table (the cluster's start is
@@ -34,7 +35,7 @@ def make_study(directory: str):
     path = os.path.join(directory, "bench.toml")
     with open(path, "w") as f:
         f.write('scenario = "speed-control"\nsystems = ["at", "cvt"]\n[factors]\n'
-                f'"vehicle.chassis.m" = {{ start = 2400.0, stop = 3400.0, num = {POINTS} }}\n')
+                f'payload = {{ start = 0.0, stop = 1000.0, num = {POINTS} }}\n')
     return load(path)
 
 

@@ -215,11 +215,17 @@ def simulate(system, scenario, args, step=None, changes=None):
     wall = time.perf_counter() - started
     units = dict(UNITS)
     units.update(cosim.units())
-    figures = {}
-    if scenario.driven:
-        k = cosim.driver_knowledge
-        figures = cycle_figures(result, scenario.cycle, RoadLoad(k.A, k.B, k.C, k.mass))
-    return (result, wall, units, plausibility.check(result, cosim, scenario.grade_at), figures)
+    return (result, wall, units, plausibility.check(result, cosim, scenario.grade_at),
+            drive_cycle_figures(result, cosim, scenario))
+
+
+def drive_cycle_figures(result, cosim, scenario) -> dict:
+    """The drive-cycle figures (cosim.summary.cycle_figures) of a run of `cosim`, against the
+    road load its cycle driver knew; {} for a run without a cycle."""
+    if not scenario.driven:
+        return {}
+    k = cosim.driver_knowledge
+    return cycle_figures(result, scenario.cycle, RoadLoad(k.A, k.B, k.C, k.mass))
 
 
 def require_plausible(checks: dict, what: str):

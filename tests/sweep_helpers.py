@@ -21,13 +21,24 @@ def write_scenario(directory, duration=10.0, name="short") -> str:
     return path
 
 
-def write_study(directory, body: str, name="study", duration=10.0) -> str:
-    """A study file using the short scenario (written beside it); body: the rest of the file
-    (systems, [factors], ...).  Returns its path."""
+def write_cycle_scenario(directory, duration=120.0, name="udds-short") -> str:
+    """The first `duration` s of the UDDS, driven by the cycle driver on a dry flat road; its
+    path."""
+    path = os.path.join(directory, f"{name}.toml")
+    with open(path, "w") as f:
+        f.write(f'description = "the start of the UDDS"\nduration = {duration}\nsurface = "dry"\n'
+                'grade = 0.0\n\n[cycle]\nname = "udds"\n')
+    return path
+
+
+def write_study(directory, body: str, name="study", duration=10.0, scenario="short.toml") -> str:
+    """A study file of the short scenario (written beside it) as its base scenario (none
+    named with scenario=None); body: the rest of the file (systems, [factors], ...).  Returns
+    its path."""
     write_scenario(directory, duration)
     path = os.path.join(directory, f"{name}.toml")
     with open(path, "w") as f:
-        f.write('scenario = "short.toml"\n' + body)
+        f.write((f'scenario = "{scenario}"\n' if scenario else "") + body)
     return path
 
 

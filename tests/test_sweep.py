@@ -6,13 +6,24 @@ import os
 import signal
 import subprocess
 import time
+from types import SimpleNamespace
 
 import pytest
 from conftest import project_fmu
-from sweep_helpers import FMU_DIR, ROOT, data_rows, read_table, run_sweep, sweep_command, write_study
+from sweep_helpers import (
+    FMU_DIR,
+    ROOT,
+    data_rows,
+    read_table,
+    run_sweep,
+    sweep_command,
+    write_cycle_scenario,
+    write_study,
+)
 
 from cosim import scenario as scenarios
-from cosim.master import CoSimulation, load_systems
+from cosim.cycle_table import lockup_changes
+from cosim.run import simulate
 from cosim.summary import summarize
 from cosim.sweep import TableError, load, run_study, table_path
 from cosim.sweep.table import Table
@@ -30,8 +41,16 @@ def expected_cell(value) -> str:
 
 
 def test_local_cluster_rows_are_the_in_process_runs_to_the_bit(tmp_path):
-    path = write_study(str(tmp_path), 'systems = ["at", "cvt"]\n[factors]\nsurface = ["dry", "snow"]\n'
-                                      '"vehicle.chassis.m" = [2400.0, 3400.0]\n')
+    """8 cases (AT and CVT on a speed-control test and the start of the UDDS, each vehicle set,
+    payload and lock-up setting somewhere) on 2 local workers give the figures that
+    cosim.run.simulate gives for the same runs here, to the last bit."""
+    directory = str(tmp_path)
+    write_cycle_scenario(directory)
+    path = write_study(directory, 'systems = ["at", "cvt"]\n[design]\ntype = "table"\n' + "".join(
+        f'[[design.cases]]\nscenario = "{s}"\nvehicle = "{v}"\npayload = {p}\nlockup = {str(lo).lower()}\n'
+        for s, v, p, lo in (("short.toml", "paper", 0.0, False), ("short.toml", "hmmwv", 500.0, True),
+                            ("udds-short.toml", "paper", 1000.0, True),
+                            ("udds-short.toml", "hmmwv", 0.0, False))), scenario=None)
     study = load(path, fmu_dir=FMU_DIR)
     assert len(study.cases) == 8
     outcome = run_study(study, out=str(tmp_path / "results"), workers=2, progress=False)
@@ -41,21 +60,27 @@ def test_local_cluster_rows_are_the_in_process_runs_to_the_bit(tmp_path):
     assert {r["case"] for r in rows} == {c.key for c in study.cases}
     assert all(r["worker"].startswith("tcp://127.0.0.1:") for r in rows)
 
-    # the same cases, one by one in this process, through the master's public API
-    systems = load_systems()
-    base = scenarios.load(os.path.join(str(tmp_path), "short.toml"))
+    # the same runs, one by one in this process, as cosim/run.py makes them
+    args = SimpleNamespace(fmu_dir=FMU_DIR, step=0.01, order="gauss-seidel")
     for row in rows:
-        cosim = CoSimulation(systems[row["system"]], fmu_dir=FMU_DIR,
-                             parameters={"vehicle.chassis.m": float(row["vehicle.chassis.m"])})
-        expected = summarize(cosim.run(base.with_changes(surface=row["surface"])), row["system"])
-        figures = {k: v for k, v in expected.items() if k not in ("run", "shift_events")}
-        assert set(figures) <= set(row)
-        for key, value in figures.items():
-            assert row[key] == expected_cell(value), (row["system"], row["surface"], key)
+        base = scenarios.load(os.path.join(directory, row["scenario"]))
+        scenario = base.with_changes(vehicle=row["vehicle"], payload=float(row["payload"]))
+        result, _, _, checks, cycle = simulate(row["system"], scenario, args,
+                                               changes=lockup_changes(row["lockup"] == "true"))
+        expected = {k: v for k, v in summarize(result, row["system"]).items()
+                    if k not in ("run", "shift_events")}
+        expected.update({k: v for k, v in cycle.items() if k not in ("cycle", "epa_excursions")})
+        expected["bond_residual_max"] = max(b["relative"] for b in checks["bonds"])
+        expected["energy_audit_excess"] = checks["vehicle"]["audit_excess"]
+        assert set(expected) <= set(row)
+        for key, value in expected.items():
+            assert row[key] == expected_cell(value), (row["system"], row["scenario"], key)
         assert row["status"] == "ok" and row["error"] == ""
         assert float(row["bond_residual_max"]) < 0.01 and float(row["energy_audit_excess"]) <= 0.01
-
-
+        driven = row["scenario"] == "udds-short.toml"
+        assert (row["epa_violations"] != "") == driven and (row["j2951_RMSSE_kmh"] != "") == driven
+        if driven:        # the driver keeps inside the EPA's speed tolerance on a dry flat road
+            assert row["epa_violations"] == "0" and float(row["fuel_L_per_100km"]) > 0
 def test_a_failing_case_is_recorded_with_its_message_and_the_study_goes_on(tmp_path):
     # a zero wheel radius makes the Vehicle FMU's equations fail (not finite)
     path = write_study(str(tmp_path), 'systems = ["at"]\n[factors]\n"vehicle.chassis.R" = [0.465, 0.0, 0.5]\n')
@@ -69,7 +94,7 @@ def test_a_failing_case_is_recorded_with_its_message_and_the_study_goes_on(tmp_p
     assert rows["0.0"]["fuel_kg"] == ""
     assert rows["0.465"]["status"] == rows["0.5"]["status"] == "ok"
     assert float(rows["0.5"]["fuel_kg"]) > 0
-    assert "## Cases that failed" in open(os.path.join(out, "study", "summary.md")).read()
+    assert "## Cases that failed" in open(os.path.join(out, "study", "report", "summary.md")).read()
 
 
 def test_ctrl_c_keeps_what_finished_and_resume_completes_the_table(tmp_path):

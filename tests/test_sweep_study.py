@@ -1,6 +1,7 @@
 """Study files and designs of cosim.sweep: the points a design gives (against their
 definitions), the case hash, and every kind of bad study file refused before any case runs
 with the file, the key and the reason named."""
+import dataclasses
 import math
 import os
 from statistics import NormalDist
@@ -79,14 +80,22 @@ def test_latin_hypercube_samples_each_stratum_once():
 def test_case_key_changes_with_everything_that_determines_a_result(tmp_path):
     from cosim import scenario
     base = scenario.load("speed-control")
-    args = ("at", {"surface": "wet"}, base, 0.01, "gauss-seidel", {"EngineTC": "1"})
+    args = ("at", {"surface": "wet"}, base, {"vehicle.chassis.m": 2400.0}, 0.01, "gauss-seidel",
+            {"EngineTC": "1"})
     key = case_key(*args)
     assert case_key(*args) == key
     changed = [("cvt",) + args[1:], (args[0], {"surface": "snow"}) + args[2:],
                args[:2] + (base.with_changes(duration=20.0),) + args[3:],
-               args[:3] + (0.005,) + args[4:], args[:4] + ("jacobi",) + args[5:],
-               args[:5] + ({"EngineTC": "2"},)]
+               args[:3] + ({"vehicle.chassis.m": 2401.0},) + args[4:],
+               args[:4] + (0.005,) + args[5:], args[:5] + ("jacobi",) + args[6:],
+               args[:6] + ({"EngineTC": "2"},)]
     assert len({case_key(*c) for c in changed} | {key}) == len(changed) + 1
+    # where the files are is not what a case is: the same scenario elsewhere is the same case
+    udds = scenario.load("udds")
+    moved = udds.with_changes(path="/elsewhere/udds.toml",
+                              cycle=dataclasses.replace(udds.cycle, path="/elsewhere/udds.csv"))
+    assert case_key("at", {}, udds, {}, 0.01, "gauss-seidel", {}) == \
+        case_key("at", {}, moved, {}, 0.01, "gauss-seidel", {})
 
 
 # ---- study files (need the FMUs' model descriptions) ----
@@ -114,7 +123,10 @@ def test_grid_study_cases(study_file):
     assert case.task.scenario.surface == "snow"
     assert case.task.scenario.grade == pytest.approx(math.atan(0.06), rel=1e-15)
     assert case.task.scenario.kp == 20.0 and case.task.scenario.duration == 10.0
-    assert case.task.parameters == {"vehicle.chassis.m": 2900.0}
+    # the paper's vehicle set (the scenario's), with the factor over its 2400 kg
+    assert case.task.parameters["vehicle.chassis.m"] == 2900.0
+    assert case.task.parameters["vehicle.chassis.Cd"] == 0.29
+    assert case.task.parameters["transmission.transmission.lockUpControl.lockUp"] is False
     assert load(path, fmu_dir=FMU_DIR).cases[5].key == study.cases[5].key
 
 
@@ -142,6 +154,51 @@ def test_table_and_latin_hypercube_studies(study_file):
     assert len(study.cases) == 10
     assert all(2400.0 <= c.task.parameters["vehicle.chassis.m"] <= 3400.0 for c in study.cases)
     assert all(0.3 <= c.task.scenario.ki <= 0.7 for c in study.cases)
+
+
+def test_vehicle_payload_and_lockup_factors_set_the_fmu_start_values(study_file, tmp_path):
+    """The values a case starts its FMUs with are the vehicle set's (cosim/vehicles/*.toml, as
+    written there), the payload and lock-up of its factors, and an FMU parameter factor over
+    them all."""
+    study = load(study_file('systems = ["at", "cvt"]\n[factors]\nvehicle = ["paper", "hmmwv"]\n'
+                            'payload = [0.0, 1000.0]\nlockup = [false, true]\n'), fmu_dir=FMU_DIR)
+    assert len(study.cases) == 16 and len({c.key for c in study.cases}) == 16
+    for case in study.cases:
+        p, f = case.task.parameters, case.factors
+        hmmwv = f["vehicle"] == "hmmwv"
+        assert p["vehicle.chassis.m"] == (2676.0 if hmmwv else 2400.0)
+        assert p["vehicle.chassis.Cd"] == (0.54 if hmmwv else 0.29)
+        assert p["engine.engineTC.engine.T_rated"] == (393.0 if hmmwv else 320.0)
+        assert p["vehicle.chassis.payload"] == f["payload"]       # not the hmmwv set's 200 kg
+        assert p["transmission.transmission.lockUpControl.lockUp"] is f["lockup"]
+        assert (case.task.scenario.vehicle, case.task.scenario.payload) == (f["vehicle"], f["payload"])
+    cvt_only = {k for c in study.cases if c.system == "cvt" for k in c.task.parameters} - \
+        {k for c in study.cases if c.system == "at" for k in c.task.parameters}
+    assert "transmission.transmission.ratioLogic.N_coast" in cvt_only    # the set's [cvt] section
+
+    # a set file beside the study, and an FMU parameter factor over the set's value
+    (tmp_path / "truck.toml").write_text('description = "a heavier chassis"\n[chassis]\nm = 5000.0\n'
+                                         'Cd = 0.7\n')
+    study = load(study_file('systems = ["at"]\n[factors]\nvehicle = ["truck.toml", "hmmwv"]\n'
+                            '"vehicle.chassis.Cd" = [0.6]\n'), fmu_dir=FMU_DIR)
+    truck, hmmwv = (c.task.parameters for c in study.cases)
+    assert (truck["vehicle.chassis.m"], truck["vehicle.chassis.Cd"]) == (5000.0, 0.6)
+    assert (hmmwv["vehicle.chassis.m"], hmmwv["vehicle.chassis.Cd"]) == (2676.0, 0.6)
+    assert "vehicle.chassis.payload" not in truck       # the set gives none, the scenario neither
+
+
+def test_a_cycle_factor_changes_the_cycle_of_a_cycle_scenario(study_file, tmp_path):
+    study_file("")
+    path = tmp_path / "cycles.toml"
+    path.write_text('scenario = "udds"\nsystems = ["cvt"]\n[factors]\ncycle = ["udds", "hwfet"]\n')
+    study = load(str(path), fmu_dir=FMU_DIR)
+    assert [(c.task.scenario.cycle.name, c.task.scenario.duration) for c in study.cases] == \
+        [("udds", 1369.0), ("hwfet", 765.0)]
+    assert all(c.task.scenario.driven and not c.task.scenario.closed_loop for c in study.cases)
+    path.write_text('scenario = "udds"\nsystems = ["cvt"]\n[factors]\ncycle = ["udds", "moon.csv"]\n')
+    with pytest.raises(StudyError, match=r"'factors\.cycle': with cycle = 'moon\.csv' the scenario "
+                                         r"'udds' cannot be used: .*moon\.csv"):
+        load(str(path), fmu_dir=FMU_DIR)
 
 
 @pytest.mark.parametrize("body, message", [
@@ -179,6 +236,16 @@ def test_table_and_latin_hypercube_studies(study_file):
     ('systems = ["at"]\n[design]\ntype = "table"\n[[design.cases]]\nsurface = "wet"\n[[design.cases]]\n'
      'surface = "wet"\n', "design points 0 and 1 are the same case"),
     ('systems = ["at"]\n[factors]\nsurface = ["dry"]\n[plots]\nheatmap = ["grade"]\n', "'plots.heatmap'"),
+    # the vehicle, payload, lock-up and cycle factors
+    ('systems = ["at"]\n[factors]\nvehicle = ["bus"]\n',
+     r"'factors\.vehicle': with vehicle = 'bus' .*bus\.toml: no such vehicle set \(shipped: hmmwv, paper\)"),
+    ('systems = ["at"]\n[factors]\npayload = [-5.0]\n', "'factors.payload': .*must not be negative"),
+    ('systems = ["at"]\n[factors]\nlockup = ["on"]\n', "'factors.lockup': must be true .* or false"),
+    ('systems = ["at"]\n[factors]\nlockup = { distribution = "uniform", low = 0, high = 1 }\n',
+     "'lockup' takes a list of levels"),
+    ('systems = ["at"]\n[factors]\ncycle = ["udds"]\n', "'factors.cycle': the base scenario 'short' drives no cycle"),
+    ('systems = ["at"]\n[factors]\ncontroller = [{ kp = 1.0 }]\n"controller.kp" = [2.0]\n',
+     "'factors.controller.kp': sets 'controller.kp', which 'controller' sets"),
 ])
 def test_bad_study_files_are_refused_naming_the_key(study_file, body, message):
     path = study_file(body)
@@ -195,3 +262,15 @@ def test_cli_refuses_a_bad_study_before_any_case_runs(study_file, tmp_path):
     assert done.stderr.startswith(f"error: {path}: 'factors.vehicle.body.m'")
     assert "Traceback" not in done.stderr
     assert not os.path.exists(out)       # no table, nothing started
+
+
+def test_cli_names_an_output_it_cannot_write_and_a_study_it_cannot_find(study_file, tmp_path):
+    path = study_file('systems = ["at"]\n[factors]\nsurface = ["dry"]\n')
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    done = run_sweep(path, "--out", str(blocker), "--quiet")
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert f"error: {blocker}/study/cases.csv: cannot write the table there" in done.stderr
+    done = run_sweep("no-such-study")
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "no-such-study.toml: no such study (shipped: where-cvt-wins, where-cvt-wins-udds)" in done.stderr

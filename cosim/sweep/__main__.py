@@ -1,17 +1,18 @@
 """python -m cosim.sweep STUDY.toml [--scheduler tcp://HOST:8786 | --workers N] [--resume]
 
-Runs a parameter study (a TOML file, see cosim/sweep/study.py and studies/) on Dask: by
+Runs a parameter study (a TOML file or a name in studies/, see cosim/sweep/study.py) on Dask: by
 default on an embedded cluster with one worker process per core, or on the cluster of a
 running Dask scheduler (`dask scheduler`, then `dask worker tcp://HOST:8786` on each machine,
 each with this project installed; the FMU files are sent to the workers).
 
 Results go to results/sweeps/<study>/ (or --out DIR/<study>/): cases.csv (one row per case and
-system, written as the cases finish), heatmap.png, pareto.png, summary.md.  --resume skips the
-cases the table already holds.  Ctrl-C stops and keeps what finished.
+system, written as the cases finish) and the result set report/ (heatmap.png, pareto.png,
+summary.md).  --resume skips the cases the table already holds.  Ctrl-C stops and keeps what
+finished.
 
 Exit status: 0 every case ran and succeeded; 1 the study ran, some cases failed or are not
 physically plausible (cosim/plausibility.py; they are in the table with their error); 2 bad
-arguments, study file or table; 3 no cluster to run on; 130 interrupted (--resume continues).
+arguments, study file, table or output directory; 3 no cluster to run on; 130 interrupted (--resume continues).
 """
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ import os
 import sys
 
 from ..master import FMU_DIR
+from ..results import ResultsError
 from .report import ReportError, write_report
 from .runner import RESULTS_DIR, ClusterError, run_study
 from .study import StudyError, load
@@ -30,7 +32,7 @@ def parse_arguments(argv):
     parser = argparse.ArgumentParser(prog="python -m cosim.sweep", description=__doc__.split("\n\n")[1],
                                      epilog=__doc__.split("\n\n", 2)[2],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("study", help="the study file (TOML)")
+    parser.add_argument("study", help="the study file (TOML), or the name of one in studies/")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="a running Dask scheduler, e.g. tcp://HOST:8786 (default: a local cluster)")
@@ -81,7 +83,7 @@ def main(argv=None) -> int:
         return 130 if outcome.interrupted else 3
     try:
         written = write_report(study, outcome.rows, os.path.dirname(outcome.table))
-    except ReportError as exc:
+    except (ReportError, ResultsError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     failed = sum(r["status"] != "ok" for r in outcome.rows)
@@ -89,7 +91,7 @@ def main(argv=None) -> int:
     print(f"{study.name}: {len(outcome.rows)} cases in {outcome.table}"
           + (f", {failed} failed ({implausible} not physically plausible; the errors are in the "
              "table)" if failed else "")
-          + "; " + ", ".join(os.path.basename(p) for p in written))
+          + f"; {os.path.dirname(written[0])}/: " + ", ".join(os.path.basename(p) for p in written))
     return 1 if failed else 0
 
 

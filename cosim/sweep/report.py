@@ -1,4 +1,5 @@
-"""What a study found, from its table: a heat map, a scatter with the Pareto front, a summary.
+"""What a study found, from its table: a heat map, a scatter with the Pareto front, a summary,
+written as one result set, report/, beside the table (results/sweeps/<study>/report/).
 
 - heatmap.png: over the two factors of [plots] heatmap (default: the study's first two), the
   difference of the metric between the two systems of [plots] difference, 100 (b - a) / a in %
@@ -22,8 +23,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from ..plots import COLORS  # noqa: E402
-from ..results import atomic_write, write_text  # noqa: E402
+from ..results import atomic_write, publish, write_text  # noqa: E402
 
+REPORT_SET = "report"      # the result set of the plots and the summary, beside the table
 MAX_LEVELS = 10
 BINS = 8
 
@@ -236,17 +238,20 @@ def summary_markdown(study, rows, values: dict) -> str:
 
 
 def write_report(study, rows, directory: str) -> list:
-    """Writes heatmap.png, pareto.png (when there is something to show) and summary.md to
-    directory; returns their paths.  Raises ReportError for a [plots] figure the table lacks."""
+    """Writes heatmap.png, pareto.png (when there is something to show) and summary.md as the
+    result set <directory>/report/ (cosim.results.publish: the three of one table, replaced
+    whole); returns their paths.  Raises ReportError for a [plots] figure the table lacks,
+    ResultsError for a directory that cannot take the set."""
     _check_columns(study, rows)
     values = point_values(study, rows)
-    written = []
-    if values:
-        written.append(os.path.join(directory, "heatmap.png"))
-        plot_heatmap(study, values, written[-1])
-    if _figure_pairs(study, rows)[1]:
-        written.append(os.path.join(directory, "pareto.png"))
-        plot_pareto(study, rows, written[-1])
-    written.append(os.path.join(directory, "summary.md"))
-    write_text(written[-1], summary_markdown(study, rows, values))
-    return written
+    names = []
+    with publish(directory, REPORT_SET) as staging:
+        if values:
+            names.append("heatmap.png")
+            plot_heatmap(study, values, os.path.join(staging, names[-1]))
+        if _figure_pairs(study, rows)[1]:
+            names.append("pareto.png")
+            plot_pareto(study, rows, os.path.join(staging, names[-1]))
+        names.append("summary.md")
+        write_text(os.path.join(staging, names[-1]), summary_markdown(study, rows, values))
+    return [os.path.join(directory, REPORT_SET, name) for name in names]

@@ -22,15 +22,28 @@
     metric = "fuel_kg"                       # a figure of cosim.summary.summarize
     pareto = ["time_to_60_kmh_s", "fuel_kg"] # x and y of the scatter; both minimised
 
-A factor is a scenario field (any key a scenario file takes, a table's keys dotted:
-`surface`, `grade`, `controller.kp`, ...; the value replaces the base scenario's and the
-scenario is checked as a file would be), `grade_percent`, `scenario` (the base scenario
-itself), or an FMU parameter by instance and Modelica name (`vehicle.chassis.m`: instance
-`vehicle`, variable `chassis.m`), which every system of the study must have.  A table design
-gives its points as `[[design.cases]]` tables of {factor: value} instead of [factors].
+A factor is
+- a scenario field: any key a scenario file takes, a table's keys dotted (`surface`, `grade`,
+  `payload`, `vehicle`, `controller.kp`, `driver.ki`, ...); the value replaces the base
+  scenario's and the scenario is checked as a file would be.  `vehicle` is a vehicle set
+  (paper, hmmwv, or a set file, relative to the study file), `payload` its payload [kg];
+- `grade_percent` (sets grade = atan(p/100)), `cycle` (the drive cycle of a [cycle] base
+  scenario: a shipped name, udds, hwfet, wltc, nedc, or a CSV file relative to the study file),
+  `lockup` (true or false: both transmissions' lock-up clutch, the vehicle set's [at] and [cvt]
+  lockUpControl.lockUp, as cosim.cycle_table switches it), or `scenario` (the base scenario
+  itself: several of them, e.g. ["speed-control", "udds"]);
+- an FMU parameter by instance and Modelica name (`vehicle.chassis.m`: instance `vehicle`,
+  variable `chassis.m`), which every system of the study must have.
+A table design gives its points as `[[design.cases]]` tables of {factor: value} instead of
+[factors].
+
+Each case's FMU start values are resolved here, on the client, as cosim/run.py resolves a
+run's: the scenario's vehicle set with the lock-up changes and its payload
+(cosim.vehicles.scenario_parameters), then the FMU parameter factors over them.  The case's
+hash covers those values, so a changed vehicle set is a different case.
 
 `load(path)` returns a Study with its cases; every problem raises StudyError naming the file
-and the key (an unknown factor with the closest existing names).
+and the key (an unknown factor with the closest names).
 """
 from __future__ import annotations
 
@@ -41,14 +54,15 @@ import hashlib
 import json
 import math
 import os
-import tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
 from fmpy import read_model_description
 
+from .. import cycles, tomlfiles, vehicles
 from .. import scenario as scenarios
-from ..master import FMU_DIR, ORDERS, load_systems
+from ..cycle_table import lockup_changes
+from ..master import FMU_DIR, ORDERS, ROOT, MasterError, load_systems
 from . import design
 from .design import Distribution, Levels, SpecificationError
 from .worker import Task
@@ -58,10 +72,13 @@ DESIGN_KEYS = {"grid": {"type"}, "latin-hypercube": {"type", "samples", "seed"},
                "table": {"type", "cases"}}
 PLOT_KEYS = ("heatmap", "difference", "metric", "pareto")
 DEFAULT_PLOTS = {"metric": "fuel_kg", "pareto": ["time_to_60_kmh_s", "fuel_kg"]}
+STUDY_DIR = os.path.join(ROOT, "studies")
 BASE = "scenario"            # the factor that chooses the base scenario
-# Factors the sweep converts to a scenario field: name -> (field, conversion, meaning)
-DERIVED = {"grade_percent": ("grade", lambda p: math.atan(p / 100.0),
-                             "road grade in % (100 rise/run), sets grade = atan(p/100) rad")}
+# Factors the sweep converts (_converted): name -> (kind, what they set)
+DERIVED = {"grade_percent": ("field", "grade"), "cycle": ("field", "cycle"),
+           "lockup": ("set", "lockUpControl.lockUp")}
+# The factors that decide a case's vehicle set (named when it cannot be applied)
+SET_FACTORS = ("vehicle", "payload", "lockup")
 SETTABLE_TYPES = ("Real", "Integer", "Boolean")
 
 
@@ -72,8 +89,9 @@ class StudyError(Exception):
 @dataclass
 class Factor:
     name: str          # as written in the study file
-    kind: str          # 'base' (the base scenario), 'field' (a scenario key), 'parameter' (FMU)
-    target: str        # the scenario key or 'instance.variable'
+    kind: str          # 'base' (the base scenario), 'field' (a scenario key), 'set' (changes to
+    #                    the vehicle set), 'parameter' (an FMU parameter)
+    target: str        # the scenario key, the set's key or 'instance.variable'
     spec: object = None     # Levels or Distribution (None in a table design)
     variables: list = field(default_factory=list)   # a parameter's fmpy ScalarVariable per system
 
@@ -125,17 +143,23 @@ def _jsonable(value):
 
 
 def scenario_content(scenario) -> dict:
-    """What of a Scenario determines a run (all its fields but the file's path)."""
+    """What of a Scenario determines a run: its fields but the files' paths (of the scenario
+    and its cycle) and the vehicle set (which the FMU start values stand for)."""
     content = dataclasses.asdict(scenario)
-    content.pop("path", None)
+    for key in ("path", "vehicle", "payload"):
+        content.pop(key, None)
+    if content.get("cycle"):
+        content["cycle"].pop("path", None)
     return content
 
 
-def case_key(system: str, factors: dict, base, step: float, order: str, fmu_hashes: dict) -> str:
+def case_key(system: str, factors: dict, scenario, parameters: dict, step: float, order: str,
+             fmu_hashes: dict) -> str:
     """A hash of everything that determines a case's result: the system, the factor values,
-    the base scenario's content, the macro step and order, and the FMU files' hashes."""
-    payload = {"system": system, "factors": factors, "base_scenario": scenario_content(base),
-               "step": step, "order": order, "fmus": fmu_hashes}
+    the scenario's content, the FMU start values, the macro step and order, and the FMU
+    files' hashes."""
+    payload = {"system": system, "factors": factors, "scenario": scenario_content(scenario),
+               "parameters": parameters, "step": step, "order": order, "fmus": fmu_hashes}
     text = json.dumps(payload, sort_keys=True, default=_jsonable)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
@@ -148,31 +172,48 @@ class _Reader:
         self.directory = os.path.dirname(os.path.abspath(path))
         self._descriptions = {}
         self._bases = {}
+        self._start_values = {}
 
     def fail(self, key, why):
         raise StudyError(f"{self.path}: '{key}': {why}")
 
-    # ---- the base scenario(s) ----
-    def base_path(self, name: str) -> str:
-        if os.sep in name or name.endswith(".toml"):
-            return name if os.path.isabs(name) else os.path.join(self.directory, name)
-        return scenarios.resolve(name)
+    def beside(self, name: str) -> str:
+        """A file the study names: relative to the study file (a shipped name as it is)."""
+        if (os.sep in name or "." in os.path.basename(name)) and not os.path.isabs(name):
+            return os.path.join(self.directory, name)
+        return name
 
+    # ---- the base scenario(s) ----
     def base(self, key, name):
         """(raw TOML data, Scenario) of a base scenario name or file."""
         if not isinstance(name, str) or not name:
             self.fail(key, f"a scenario is a shipped name ({', '.join(scenarios.available())}) "
                            f"or a file, not {name!r}")
         if name not in self._bases:
-            path = self.base_path(name)
             try:
-                parsed = scenarios.load(path)
-                with open(path, "rb") as f:
-                    raw = tomllib.load(f)
+                path, raw = tomlfiles.read(self.beside(name), scenarios.SCENARIO_DIR, "scenario",
+                                           scenarios.ScenarioError)
+                parsed = scenarios.parse(raw, path, os.path.splitext(os.path.basename(path))[0])
             except scenarios.ScenarioError as exc:
                 self.fail(key, f"the scenario '{name}' cannot be used: {exc}")
             self._bases[name] = (raw, parsed)
         return self._bases[name]
+
+    # ---- the FMU start values of a case ----
+    def start_values(self, key, system, scenario, set_changes, what) -> dict:
+        """{'instance.variable': value} of the scenario's vehicle set (with set_changes) and
+        payload on `system` (cosim.vehicles.scenario_parameters), computed once per set,
+        payload and changes; `what` names the factors that chose them for an error."""
+        signature = (system.name, scenario.vehicle, scenario.payload,
+                     design.canonical(set_changes))
+        if signature not in self._start_values:
+            try:
+                self._start_values[signature] = vehicles.scenario_parameters(
+                    scenario, system, self.fmu_dir, set_changes)
+            except (vehicles.VehicleSetError, MasterError) as exc:
+                self.fail(key, f"with {what} the vehicle set cannot be applied to the system "
+                               f"'{system.name}': {exc}")
+        return dict(self._start_values[signature])
 
     # ---- FMUs ----
     def variables(self, stem: str) -> dict:
@@ -213,16 +254,11 @@ def closest(name: str, candidates: dict, n: int = 5) -> list:
 
 
 def load(path: str, fmu_dir: str = FMU_DIR) -> Study:
-    """The study of a TOML file, with every case it runs.  Raises StudyError: a file that is
-    missing or not TOML, an unknown key or factor (with the closest names), a bad value,
-    a scenario a factor makes invalid, a duplicate point, a missing FMU."""
-    if not os.path.exists(path):
-        raise StudyError(f"{path}: no such study file")
-    try:
-        with open(path, "rb") as f:
-            data = tomllib.load(f)
-    except tomllib.TOMLDecodeError as exc:
-        raise StudyError(f"{path}: not valid TOML: {exc}") from None
+    """The study of a TOML file (or of a name shipped in studies/), with every case it runs.
+    Raises StudyError: a file that is missing or not TOML, an unknown key or factor (with the
+    closest names), a bad value, a scenario a factor makes invalid, a vehicle set that cannot
+    be applied, a duplicate point, a missing FMU."""
+    path, data = tomlfiles.read(path, STUDY_DIR, "study", StudyError)
     reader = _Reader(path, fmu_dir)
     fail = reader.fail
     for key in data:
@@ -313,9 +349,11 @@ def load(path: str, fmu_dir: str = FMU_DIR) -> Study:
             fail("design", str(exc))
     targets = {}
     for f in factors:
-        if f.target in targets:
-            fail(f"factors.{f.name}", f"sets '{f.target}' as '{targets[f.target]}' does")
-        targets[f.target] = f.name
+        for (kind_of_other, target), other in targets.items():   # one key, or a key of its table
+            if kind_of_other == f.kind and (target == f.target or f.target.startswith(target + ".")
+                                            or target.startswith(f.target + ".")):
+                fail(f"factors.{f.name}", f"sets '{f.target}', which '{other}' sets")
+        targets[(f.kind, f.target)] = f.name
     if any(f.kind == "base" for f in factors) and "scenario" in data:
         fail("scenario", "is also a factor: give the base scenario in one place")
 
@@ -340,7 +378,9 @@ def _factor(reader, name, spec, systems, systems_available) -> Factor:
             reader.base(key, level)
         return Factor(name, "base", BASE, spec)
     if name in DERIVED:
-        return Factor(name, "field", DERIVED[name][0], spec)
+        if isinstance(spec, Distribution) and name != "grade_percent":
+            fail(key, f"'{name}' takes a list of levels, not a distribution")
+        return Factor(name, DERIVED[name][0], DERIVED[name][1], spec)
     if name in scenarios.keys():
         return Factor(name, "field", name, spec)
     instance, _, variable = name.partition(".")
@@ -351,8 +391,8 @@ def _factor(reader, name, spec, systems, systems_available) -> Factor:
         candidates.update(reader.parameters(instances))
         close = closest(name, candidates)
         instances = sorted({i for i, _ in instances})
-        fail(key, "unknown factor: not a scenario field, nor 'grade_percent' or 'scenario', nor an "
-                  f"FMU parameter 'instance.variable' of the instances {', '.join(instances)}"
+        fail(key, "unknown factor: not a scenario field, nor " + ", ".join(f"'{d}'" for d in DERIVED)
+                  + f" or '{BASE}', nor an FMU parameter 'instance.variable' of the instances {', '.join(instances)}"
                   + (f"; closest: {', '.join(close)}" if close else ""))
     found = []
     for system_name in systems:
@@ -394,14 +434,16 @@ def _check_parameter(reader, key, value, variable):
 
 
 def _cases(reader, data, factors, points, systems, systems_available, step, order, fmu_hashes, kind):
-    """The cases of the design points on each system, each scenario built and checked."""
+    """The cases of the design points on each system, each scenario built and checked and its
+    FMU start values resolved."""
     fixed_base = data.get("scenario", "speed-control")
     scenarios_built = {}
     seen = {}
     cases = []
+    set_names = [f.name for f in factors if f.name in SET_FACTORS or f.kind == "base"]
     for index, point in enumerate(points):
         where = f"design.cases[{index}]" if kind == "table" else "factors"
-        base_name, changes, parameters = fixed_base, {}, {}
+        base_name, changes, set_changes, parameters = fixed_base, {}, {}, {}
         for f in factors:
             value = point[f.name]
             if kind == "table":
@@ -410,18 +452,25 @@ def _cases(reader, data, factors, points, systems, systems_available, step, orde
             if f.kind == "base":
                 base_name = value
             elif f.kind == "field":
-                if f.name in DERIVED:
-                    if design.kind_of(value) != "number":
-                        reader.fail(f"{where}.{f.name}", f"must be a number, not {value!r}")
-                    value = DERIVED[f.name][1](value)
-                changes[f.target] = value
+                changes[f.target] = _converted(reader, f"{where}.{f.name}", f.name, value)
+            elif f.kind == "set":
+                if not isinstance(value, bool):
+                    reader.fail(f"{where}.{f.name}", "must be true (lock-up clutches engaged by "
+                                                     f"their control) or false (open), not {value!r}")
+                set_changes = lockup_changes(value)
             else:
                 parameters[f.target] = value
-        raw, base = reader.base("scenario" if "scenario" in data else f"{where}.{BASE}", base_name)
+        base_key = "scenario" if "scenario" in data else f"{where}.{BASE}"
+        raw, base = reader.base(base_key, base_name)
+        if "cycle" in changes and "cycle" not in raw:
+            reader.fail(f"{where}.cycle", f"the base scenario '{base.name}' drives no cycle: the "
+                                          "factor 'cycle' changes the [cycle] of a scenario such "
+                                          f"as {', '.join(cycles.available())}")
         signature = json.dumps([base_name, changes], sort_keys=True, default=str)
         if signature not in scenarios_built:
-            names = {f.target: f.name for f in factors if f.kind == "field"}
-            scenarios_built[signature] = _changed_scenario(reader, where, raw, base, changes, names, step)
+            written = {f.target: (f.name, point[f.name]) for f in factors if f.kind == "field"}
+            scenarios_built[signature] = _changed_scenario(reader, where, raw, base, changes, written,
+                                                           step)
         scenario = scenarios_built[signature]
         text = design.canonical(point)
         if text in seen:
@@ -429,13 +478,34 @@ def _cases(reader, data, factors, points, systems, systems_available, step, orde
                         + (" (a latin hypercube over few levels repeats them: use fewer samples "
                            "or a grid)" if kind == "latin-hypercube" else ""))
         seen[text] = index
+        what = ", ".join(f"{n} = {point[n]!r}" for n in set_names) or f"the scenario '{base.name}'"
+        culprit = f"{where}.{set_names[0]}" if len(set_names) == 1 else (where if set_names else base_key)
         for system in systems:
             hashes = {stem: fmu_hashes[stem] for _, stem in systems_available[system].instances}
-            key = case_key(system, point, base, step, order, hashes)
-            task = Task(system=system, scenario=scenario, parameters=dict(parameters), step=step,
-                        order=order)
+            values = reader.start_values(culprit, systems_available[system], scenario,
+                                         set_changes, what)
+            values.update(parameters)        # the factors over the vehicle set
+            key = case_key(system, point, scenario, values, step, order, hashes)
+            task = Task(system=system, scenario=scenario, parameters=values, step=step, order=order)
             cases.append(Case(key=key, point=index, system=system, factors=dict(point), task=task))
     return cases
+
+
+def _converted(reader, key, name, value):
+    """The scenario value of a field factor's level: grade_percent's angle, cycle's [cycle]
+    table, a vehicle set file relative to the study file; other levels as they are."""
+    if name == "grade_percent":
+        if design.kind_of(value) != "number":
+            reader.fail(key, f"must be a number, not {value!r}")
+        return math.atan(value / 100.0)
+    if name == "cycle":
+        if not isinstance(value, str) or not value:
+            reader.fail(key, f"must be a shipped cycle ({', '.join(cycles.available())}) or a CSV "
+                             f"file, not {value!r}")
+        return {"name": value} if value in cycles.SHIPPED else {"file": reader.beside(value)}
+    if name == "vehicle" and isinstance(value, str):
+        return reader.beside(value)
+    return value
 
 
 def _with_changes(raw: dict, changes: dict) -> dict:
@@ -452,15 +522,15 @@ def _with_changes(raw: dict, changes: dict) -> dict:
     return data
 
 
-def _changed_scenario(reader, where, raw, base, changes, names, step):
-    """The base scenario with the factor values (changes: {target: value}; names: {target:
-    factor name}) put into its TOML data and parsed as a file is."""
+def _changed_scenario(reader, where, raw, base, changes, written, step):
+    """The base scenario with the factor values (changes: {target: value}; written: {target:
+    (factor name, level as the study gives it)}) put into its TOML data and parsed as a file is."""
     try:
         scenario = scenarios.parse(_with_changes(raw, changes), base.path, base.name)
     except scenarios.ScenarioError as exc:
         culprits = [t for t in changes if not _parses(raw, {t: changes[t]}, base)] or list(changes)
-        shown = ", ".join(f"{names[t]} = {changes[t]!r}" for t in culprits)
-        reader.fail(f"{where}.{names[culprits[0]]}" if len(culprits) == 1 else where,
+        shown = ", ".join(f"{written[t][0]} = {written[t][1]!r}" for t in culprits)
+        reader.fail(f"{where}.{written[culprits[0]][0]}" if len(culprits) == 1 else where,
                     f"with {shown} the scenario '{base.name}' cannot be used: {exc}")
     n = round(scenario.duration / step)
     if n < 1 or abs(n * step - scenario.duration) > 1e-9 * scenario.duration:

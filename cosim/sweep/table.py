@@ -80,7 +80,8 @@ class Table:
     """The table at `path` for a study with these factor names.  resume=True continues the
     file that is there (read now, its torn last line, if any, dropped); resume=False starts
     afresh when begin() is called, an existing table kept as <name>.previous.csv.  Raises
-    TableError: another sweep writes the table, or the file there has other factor columns."""
+    TableError: the directory cannot take the table, another sweep writes the table, or the
+    file there has other factor columns."""
 
     def __init__(self, path: str, factors: list, resume: bool):
         self.path = path
@@ -89,8 +90,11 @@ class Table:
         self.rows = []
         self.dropped_torn_line = False
         self.resume = resume and os.path.exists(path)
-        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-        self._lock = open(path + ".lock", "w")
+        try:
+            os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+            self._lock = open(path + ".lock", "w")
+        except OSError as exc:
+            raise TableError(f"{path}: cannot write the table there ({exc.strerror})") from None
         try:
             fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:

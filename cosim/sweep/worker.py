@@ -5,8 +5,8 @@ keeps it and gives it to every worker that joins, a replacement for a dead one i
 Its setup unzips each FMU once into the worker's local directory; every case on that worker
 then instantiates the FMUs from there (no shared file system, no unzipping per case).
 `run_case(task, plugin)` runs one case there and returns its row: the figures of
-cosim.summary.summarize, the status ('ok', or 'failed' with the error message), the wall
-time and the worker's address.
+cosim.summary.summarize (and of cosim.summary.cycle_figures for a drive cycle), the status
+('ok', or 'failed' with the error message), the wall time and the worker's address.
 """
 from __future__ import annotations
 
@@ -25,6 +25,7 @@ from fmpy import extract
 
 from .. import plausibility, summary
 from ..master import HERE, CoSimulation, MasterError, load_systems
+from ..run import drive_cycle_figures
 from ..scenario import Scenario
 
 
@@ -88,18 +89,25 @@ def _systems() -> dict:
     return load_systems()
 
 
-def figures(result: dict, system: str) -> dict:
-    """The scalar figures of cosim.summary.summarize (the shift events are counted by
-    'shifts'; the system is the row's own column)."""
-    return {key: value for key, value in summary.summarize(result, system).items()
-            if key != "run" and (value is None or isinstance(value, (bool, int, float, str)))}
+def figures(result: dict, cosim, scenario: Scenario) -> dict:
+    """The scalar figures of a run, as cosim/run.py gives them: cosim.summary.summarize's (the
+    shift events are counted by 'shifts'; the system is the row's own column) and, when the
+    scenario drives a cycle, cosim.summary.cycle_figures' (fuel per distance, mpg, CO2,
+    braking energy, lock-up time, EPA tolerance excursions, J2951 metrics; the cycle's name and
+    the list of excursions left out: a factor or the base scenario names the cycle, and the
+    excursions are counted)."""
+    found = dict(summary.summarize(result, cosim.system.name))
+    found.update(drive_cycle_figures(result, cosim, scenario))
+    return {key: value for key, value in found.items() if key not in ("run", "cycle")
+            and (value is None or isinstance(value, (bool, int, float, str)))}
 
 
-def physical_checks(result: dict, cosim, grade: float) -> tuple:
+def physical_checks(result: dict, cosim, grade) -> tuple:
     """(figures, failures) of cosim.plausibility's checks of a run: the largest energy
     residual of the power bonds between FMUs (of the energy each carried), the vehicle's energy
     audit (the largest excess of the body's energy over the engine's work, of that work; the
-    share of the work the body took) and the power-limited speed."""
+    share of the work the body took) and the power-limited speed; grade: the scenario's
+    grade_at."""
     checks = plausibility.check(result, cosim, grade)
     vehicle = checks["vehicle"] or {}
     figures = {"bond_residual_max": max((b["relative"] for b in checks["bonds"]), default=None),
@@ -135,8 +143,8 @@ def simulate_case(task: Task, fmu_dir: str) -> dict:
         bad = _non_finite(result)
         if bad:
             raise MasterError(f"the signal '{bad[0]}' is not finite from t = {bad[1]:.6g} s")
-        row = figures(result, task.system)
-        checked, failures = physical_checks(result, cosim, task.scenario.grade)
+        row = figures(result, cosim, task.scenario)
+        checked, failures = physical_checks(result, cosim, task.scenario.grade_at)
         row.update(checked)
         if any(isinstance(v, float) and not math.isfinite(v) for v in row.values()):
             raise MasterError("a summary figure is not finite: " + ", ".join(
