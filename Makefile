@@ -69,9 +69,11 @@ cycles: fmus
 	$(PY) -m cosim.cycle_table
 
 # The example parameter study (studies/where-cvt-wins.toml) on a local Dask cluster, one
-# worker per core: results/sweeps/where-cvt-wins/.
+# worker per core: results/sweeps/where-cvt-wins/.  STUDY=studies/where-cvt-wins-udds.toml
+# runs the same grid on the UDDS drive cycle (longer: see the README).
+STUDY ?= studies/where-cvt-wins.toml
 sweep: fmus
-	$(PY) -m cosim.sweep studies/where-cvt-wins.toml
+	$(PY) -m cosim.sweep $(STUDY)
 
 lint: venv
 	$(VENV)/bin/ruff check .
