@@ -74,7 +74,7 @@ PLOT_KEYS = ("heatmap", "difference", "metric", "pareto")
 DEFAULT_PLOTS = {"metric": "fuel_kg", "pareto": ["time_to_60_kmh_s", "fuel_kg"]}
 STUDY_DIR = os.path.join(ROOT, "studies")
 BASE = "scenario"            # the factor that chooses the base scenario
-# Factors the sweep converts (_converted): name -> (kind, what they set)
+# Factors the sweep converts (_converted; lockup by lockup_changes): name -> (kind, what they set)
 DERIVED = {"grade_percent": ("field", "grade"), "cycle": ("field", "cycle"),
            "lockup": ("set", "lockUpControl.lockUp")}
 # The factors that decide a case's vehicle set (named when it cannot be applied)
