@@ -25,7 +25,7 @@ EXPORTER   := $(wildcard fmus/*.py fmus/runtime/*.c fmus/runtime/*.h fmus/runtim
 LOOP_LIB   := build/cosim/libcosimloop.so
 LOOP_FLAGS := -std=c99 -O2 -fPIC -shared -ffp-contract=off -Wall -Wextra -pedantic -Werror
 
-.PHONY: all venv fmus loop ssp foreign-fmus run verify study cycles lint test bench clean
+.PHONY: all venv fmus loop ssp foreign-fmus run verify study cycles sweep lint test bench clean
 all: fmus loop
 
 venv: $(VENV)/.installed
@@ -76,6 +76,13 @@ study: fmus loop
 # AT vs CVT on the standard drive cycles: 4 cycles x 2 vehicle sets x lock-up off/on x AT/CVT.
 cycles: fmus loop
 	$(PY) -m cosim.cycle_table
+
+# The example parameter study (studies/where-cvt-wins.toml) on a local Dask cluster, one
+# worker per core: results/sweeps/where-cvt-wins/.  STUDY=studies/where-cvt-wins-udds.toml
+# runs the same grid on the UDDS drive cycle (longer: see the README).
+STUDY ?= studies/where-cvt-wins.toml
+sweep: fmus loop
+	$(PY) -m cosim.sweep $(STUDY)
 
 lint: venv
 	$(VENV)/bin/ruff check .
