@@ -28,18 +28,19 @@ int lu_factor(double *a, size_t n, int *pivots) {
     return MODEL_OK;
 }
 
+/* Each b[row] is accumulated in a local (b may alias lu for all the compiler knows, which would
+ * otherwise store and reload it at every term); same operations in the same order. */
 void lu_solve(const double *lu, size_t n, const int *pivots, double *b) {
     for (size_t row = 0; row < n; row++) { /* forward: L y = P b */
         size_t p = (size_t)pivots[row];
-        if (p != row) {
-            double t = b[row];
-            b[row] = b[p];
-            b[p] = t;
-        }
-        for (size_t k = 0; k < row; k++) b[row] -= lu[row * n + k] * b[k];
+        double sum = b[p];
+        b[p] = b[row];
+        for (size_t k = 0; k < row; k++) sum -= lu[row * n + k] * b[k];
+        b[row] = sum;
     }
     for (size_t row = n; row-- > 0;) { /* backward: U x = y */
-        for (size_t k = row + 1; k < n; k++) b[row] -= lu[row * n + k] * b[k];
-        b[row] /= lu[row * n + row];
+        double sum = b[row];
+        for (size_t k = row + 1; k < n; k++) sum -= lu[row * n + k] * b[k];
+        b[row] = sum / lu[row * n + row];
     }
 }
