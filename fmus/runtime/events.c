@@ -257,8 +257,9 @@ int evaluate_model(ModelInstance *m) {
  * The pre() values it replaces are kept as before_* (model.h): change() and edge() of a
  * variable that a when-clause assigns see in them what it was before that clause fired. */
 static void save_discrete_pre(ModelInstance *m) {
-    for (size_t vr = 0; vr < MODEL.n_reals; vr++) {
-        if (MODEL.real_kinds[vr] != 'x') continue;
+    const RuntimeData *rt = RUNTIME(m);
+    for (size_t k = 0; k < rt->n_discrete_reals; k++) {
+        fmi2ValueReference vr = rt->discrete_reals[k];
         m->before_r[vr] = m->pre_r[vr];
         m->pre_r[vr] = m->r[vr];
     }
@@ -301,9 +302,15 @@ int initialize_model(ModelInstance *m) {
 }
 
 int event_iteration_step(ModelInstance *m, int *changed, int *states_changed) {
-    /* pre() of a continuous variable is its left limit at this instant (reinit(v, pre(v))) */
-    for (size_t vr = 0; vr < MODEL.n_reals; vr++)
-        if (MODEL.real_kinds[vr] != 'x') m->pre_r[vr] = m->r[vr];
+    const RuntimeData *rt = RUNTIME(m);
+    /* pre() of a continuous variable is its left limit at this instant (reinit(v, pre(v))):
+     * every Real but the discrete ones (in ascending order), copied in the runs between them */
+    size_t from = 0;
+    for (size_t k = 0; k <= rt->n_discrete_reals; k++) {
+        size_t to = k < rt->n_discrete_reals ? rt->discrete_reals[k] : MODEL.n_reals;
+        if (to > from) memcpy(m->pre_r + from, m->r + from, (to - from) * sizeof(double));
+        from = to + 1;
+    }
 
     m->mode = MODE_EVENT;
     int status = evaluate_model(m);
@@ -317,8 +324,8 @@ int event_iteration_step(ModelInstance *m, int *changed, int *states_changed) {
         if (m->r[vr] != m->pre_r[vr]) *states_changed = 1; /* reinit() */
     }
     *changed = *states_changed;
-    for (size_t vr = 0; vr < MODEL.n_reals && !*changed; vr++)
-        if (MODEL.real_kinds[vr] == 'x' && m->r[vr] != m->pre_r[vr]) *changed = 1;
+    for (size_t k = 0; k < rt->n_discrete_reals && !*changed; k++)
+        if (m->r[rt->discrete_reals[k]] != m->pre_r[rt->discrete_reals[k]]) *changed = 1;
     for (size_t vr = 0; vr < MODEL.n_integers && !*changed; vr++)
         if (m->i[vr] != m->pre_i[vr]) *changed = 1;
     for (size_t vr = 0; vr < MODEL.n_booleans && !*changed; vr++)

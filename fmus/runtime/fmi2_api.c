@@ -265,9 +265,11 @@ static void allocate_blocks(ModelInstance *m) {
     const size_t nx = MODEL.n_states, nz = MODEL.n_event_indicators;
     const size_t nc = MODEL.n_when_conditions, nn = MODEL.max_block_size;
 
-    rt->n_checked = 0;
-    for (size_t vr = 0; vr < nr; vr++)
+    rt->n_checked = rt->n_discrete_reals = 0;
+    for (size_t vr = 0; vr < nr; vr++) {
         if (strchr("sdo", MODEL.real_kinds[vr])) rt->n_checked++;
+        if (MODEL.real_kinds[vr] == 'x') rt->n_discrete_reals++;
+    }
 
     const size_t nt = MODEL.n_time_events, ns = MODEL.n_samples, nd = MODEL.n_delays;
     rt->persistent_size = (3 * nr + nz + nx * nx + nt + 3 * ns + 2 * nd +
@@ -275,7 +277,8 @@ static void allocate_blocks(ModelInstance *m) {
                           (3 * ni + 3 * nb + nz + 2 * nc + 2 * nt + 3 * nd) * sizeof(int);
     size_t scratch_size = (nn * (nn + 6) + 12 * nx + nx * nx + 2 * nz + nr) * sizeof(double) +
                           (nx + nn + nz + nt) * sizeof(int) +
-                          rt->n_checked * sizeof(fmi2ValueReference) + nx * sizeof(size_t) + nr +
+                          (rt->n_checked + rt->n_discrete_reals) * sizeof(fmi2ValueReference) +
+                          nx * sizeof(size_t) + nr +
                           MODEL.n_assertions;
     rt->persistent = cb->allocateMemory(1, rt->persistent_size);
     rt->scratch = cb->allocateMemory(1, scratch_size + 1);
@@ -333,9 +336,12 @@ static void allocate_blocks(ModelInstance *m) {
     rt->time_value_saved = carve(&p, nt, sizeof(int));
     rt->newton_pivots = carve(&p, nn, sizeof(int));
     rt->checked = carve(&p, rt->n_checked, sizeof(fmi2ValueReference));
-    size_t k = 0;
-    for (size_t vr = 0; vr < nr; vr++)
+    rt->discrete_reals = carve(&p, rt->n_discrete_reals, sizeof(fmi2ValueReference));
+    size_t k = 0, d = 0;
+    for (size_t vr = 0; vr < nr; vr++) {
         if (strchr("sdo", MODEL.real_kinds[vr])) rt->checked[k++] = (fmi2ValueReference)vr;
+        if (MODEL.real_kinds[vr] == 'x') rt->discrete_reals[d++] = (fmi2ValueReference)vr;
+    }
     rt->range_warned = carve(&p, nr, 1);
     rt->assertion_warned = carve(&p, MODEL.n_assertions, 1);
 }

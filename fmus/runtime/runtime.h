@@ -104,6 +104,9 @@ typedef struct {
     int *newton_pivots;          /* row permutation of the Newton Jacobian (in newton_work) */
     fmi2ValueReference *checked; /* Reals that must stay finite: states, derivatives, outputs */
     size_t n_checked;
+    fmi2ValueReference *discrete_reals; /* the discrete Reals (kind 'x'), in ascending order:
+                                         * what an event iteration step compares and keeps */
+    size_t n_discrete_reals;
     unsigned char *range_warned; /* n_reals: fmi2SetReal has warned about a value out of range */
     unsigned char *assertion_warned; /* n_assertions: a warning-level assert() has been logged */
 
