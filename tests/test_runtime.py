@@ -844,18 +844,19 @@ def test_getters_return_the_last_values_after_an_error(unzipped, vr):
 # The header of a serialized state (fmi2_api.c, FmuState): magic, guid hash (unsigned int),
 # size (size_t), time, tolerance, stopTime, h, w_h (double), type, fmiState, mode,
 # needsEvaluation, stopTimeDefined, jacobianValid, jacobianAge, slowSteps, parametersChanged,
-# statesChanged, terminateRequested (int, padded to 8 bytes); then the persistent block: r (23
-# doubles), pre_r, z (3), the Jacobian (3 x 3), before_r (23; no time events, samples or
-# delays), i (5 ints), pre_i, b (1), ...  Fields by name, or (offset, format).
+# statesChanged, terminateRequested, slowBackoff (int), hRestart (double); then the persistent
+# block: r (23 doubles), pre_r, z (3), the Jacobian (3 x 3), before_r (23; no time events,
+# samples or delays), i (5 ints), pre_i, b (1), ...  Fields by name, or (offset, format).
 HEADER = {"time": (16, "d"), "tolerance": (24, "d"), "h": (40, "d"), "w_h": (48, "d"),
           "fmi_state": (60, "i"), "mode": (64, "i"), "needs_evaluation": (68, "i"),
           "jacobian_valid": (76, "i"), "jacobian_age": (80, "i"), "slow_steps": (84, "i"),
-          "parameters_changed": (88, "i"), "terminate_requested": (96, "i")}
-REALS, INTEGERS = 104, 104 + 8 * (3 * 23 + 3 + 9)
+          "parameters_changed": (88, "i"), "terminate_requested": (96, "i"),
+          "slow_backoff": (100, "i"), "h_restart": (104, "d")}
+REALS, INTEGERS = 112, 112 + 8 * (3 * 23 + 3 + 9)
 BOOLEANS = INTEGERS + 4 * 2 * 5
 STEP_COMPLETE, INSTANTIATED = 1 << 4, 1 << 0
 NO_INTEGRATION = {"h": 0.0, "w_h": 0.0, "jacobian_valid": 0, "jacobian_age": 0,
-                  "slow_steps": 0}
+                  "slow_steps": 0, "slow_backoff": 0, "h_restart": 0.0}
 
 
 def forged(serialized, changes):
@@ -880,6 +881,8 @@ def forged(serialized, changes):
     ({"time": 1e17}, "time = 1e+17 is beyond the times the FMU accepts"),
     ({"tolerance": -1.0}, "tolerance = -1 is not in (0, 1)"),
     ({"h": math.inf}, "the integrator's steps h = inf"),
+    ({"h_restart": -1.0}, "the integrator's steps h = "),
+    ({"slow_backoff": 6}, "the integrator's steps h = "),
     ({"terminate_requested": 1}, "terminateRequested = 1 is not 0 or the number of one of the "
                                  "model's 0 terminate() messages"),
     ({(REALS + 8 * 6, "d"): math.nan}, "k = nan is not finite (parameter)"),

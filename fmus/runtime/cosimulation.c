@@ -60,9 +60,10 @@
 #define EVENT_TIME_TOLERANCE 1e-12 /* relative to max(1, |t|) */
 #define MAX_STALLED_EVENTS 100     /* consecutive events without time advancing: chattering */
 #define W_TOLERANCE 0.1            /* relative decrease of h that refactors W (Rosenbrock23) */
-#define SLOW_STEPS 3               /* steps that cannot grow with an old Jacobian: renew it */
 #define SLOW_GROWTH 1.1            /* growth factor of the step size below which it "cannot" */
 #define FAST_GROWTH 1.5            /* a step that can grow by more: the Jacobian is good */
+#define JACOBIAN_UNCHANGED 1e-2    /* a renewed Jacobian "unchanged": no column moved by more
+                                    * than this part of its largest entry */
 
 typedef struct {
     ModelInstance *m;
@@ -113,10 +114,14 @@ static double initial_step(const Integrator *it, double h) {
 }
 
 /* Forward differences df/dx at the step start (x0, f0); the columns the model declares zero
- * (MODEL.zero_jacobian_column) cost no evaluation. */
+ * (MODEL.zero_jacobian_column) cost no evaluation.  Whether the new Jacobian differs from the
+ * one it replaces (JACOBIAN_UNCHANGED) sets how patient jacobian_policy is with slow steps: a
+ * linear model's Jacobian never changes, and renewing it every SLOW_STEPS steps while its steps
+ * are held back by a transient, not by the Jacobian, was a third of the CVT's evaluations. */
 static int compute_jacobian(Integrator *it, double t) {
     RuntimeData *rt = it->rt;
     size_t n = it->nx;
+    int unchanged = 1;
     for (size_t j = 0; j < n; j++) {
         if (MODEL.zero_jacobian_column && MODEL.zero_jacobian_column[j]) {
             for (size_t i = 0; i < n; i++) rt->jacobian[i * n + j] = 0;
@@ -126,8 +131,19 @@ static int compute_jacobian(Integrator *it, double t) {
         rt->xt[j] += sqrt(DBL_EPSILON) * fmax(fabs(rt->x0[j]), 1.0);
         double delta = rt->xt[j] - rt->x0[j];
         if (derivatives(it, t, rt->xt, rt->ft) != MODEL_OK) return MODEL_ERROR;
-        for (size_t i = 0; i < n; i++) rt->jacobian[i * n + j] = (rt->ft[i] - rt->f0[i]) / delta;
+        double largest = 0, change = 0;
+        for (size_t i = 0; i < n; i++) {
+            double entry = (rt->ft[i] - rt->f0[i]) / delta;
+            largest = fmax(largest, fmax(fabs(entry), fabs(rt->jacobian[i * n + j])));
+            change = fmax(change, fabs(entry - rt->jacobian[i * n + j]));
+            rt->jacobian[i * n + j] = entry;
+        }
+        if (!(change <= JACOBIAN_UNCHANGED * largest)) unchanged = 0;
     }
+    /* (the first one, after the zeros of an instantiation or a reset, has changed) */
+    rt->slow_backoff = !unchanged ? 0
+                       : rt->slow_backoff < SLOW_BACKOFF_MAX ? rt->slow_backoff + 1
+                                                             : SLOW_BACKOFF_MAX;
     rt->jacobian_valid = 1;
     rt->jacobian_age = 0;
     rt->w_h = 0; /* W is refactored with the new Jacobian */
@@ -336,11 +352,14 @@ static int locate_event(Integrator *it, double t0, double t1, double *t_event) {
  * when SLOW_STEPS steps with it could not grow by SLOW_GROWTH, counted across communication
  * points; a step of full length that could grow by more than FAST_GROWTH shows that the
  * Jacobian does not hold it back and resets the count (a step cut short has a small error
- * whatever the Jacobian, and shows nothing). */
+ * whatever the Jacobian, and shows nothing).  Steps also stay short, with an exact Jacobian,
+ * while they follow a fast transient (the response to new inputs); a renewal that finds the
+ * Jacobian unchanged shows that, and the count that renews it doubles (slow_backoff, up to
+ * SLOW_BACKOFF_MAX times, back to SLOW_STEPS once a renewal finds it changed). */
 static void jacobian_policy(RuntimeData *rt, double growth, int limited) {
     if (rt->jacobian_age++ == 0 || (growth > FAST_GROWTH && !limited)) {
         rt->slow_steps = 0;
-    } else if (growth < SLOW_GROWTH && ++rt->slow_steps >= SLOW_STEPS) {
+    } else if (growth < SLOW_GROWTH && ++rt->slow_steps >= SLOW_STEPS << rt->slow_backoff) {
         rt->jacobian_valid = 0;
         rt->slow_steps = 0;
     }
@@ -427,6 +446,14 @@ fmi2Status do_step(ModelInstance *m, double t_start, double t_end) {
                  "%.17g steps, more than solver.maxSteps = %d", n_steps, max_steps);
         return discard(&it, t, solver_step, reason);
     }
+    /* The inputs jump at communication points: the first step of a communication step meets
+     * the transient they start (a CVT's actuators following a new ratio reference), which the
+     * last steps of the previous one, on which the step size grew, did not.  So the first step
+     * starts at most at the size the first step of the last communication step allowed;
+     * starting from the grown size cost the CVT two rejected steps and a Jacobian per
+     * communication step. */
+    int first_step = !fixed_step;
+    if (first_step && rt->h > 0 && rt->h_restart > 0) rt->h = fmin(rt->h, rt->h_restart);
 
     for (;;) {
         /* a time event due now (also at t_end: it belongs to this step) */
@@ -516,6 +543,8 @@ fmi2Status do_step(ModelInstance *m, double t_start, double t_end) {
         if (!fixed_step) { /* a step cut short by t_end or a time event does not shrink the next */
             double growth = err > 0 ? fmin(5.0, 0.8 / cbrt(err)) : 5.0;
             rt->h = (target == t_stop) ? fmax(h * growth, rt->h) : h * growth;
+            if (first_step) rt->h_restart = h * growth;
+            first_step = 0;
             if (method == SOLVER_ROSENBROCK23)
                 jacobian_policy(rt, growth, h < 0.9 * requested);
         }

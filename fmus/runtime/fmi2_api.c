@@ -218,6 +218,8 @@ static void reset_instance(ModelInstance *m) {
     rt->jacobian_valid = 0;
     rt->jacobian_age = 0;
     rt->slow_steps = 0;
+    rt->slow_backoff = 0;
+    rt->h_restart = 0;
     rt->w_h = 0;
     rt->w_factored = 0;
     rt->parameters_changed = 1;
@@ -751,7 +753,8 @@ typedef struct {
     size_t size; /* of header and data */
     double time, tolerance, stop_time, h, w_h;
     int type, fmi_state, mode, needs_evaluation, stop_time_defined, jacobian_valid, jacobian_age,
-        slow_steps, parameters_changed, states_changed, terminate_requested;
+        slow_steps, parameters_changed, states_changed, terminate_requested, slow_backoff;
+    double h_restart;
 } FmuState;
 
 static unsigned int guid_hash(void) { /* FNV-1a: a state of another model is rejected */
@@ -841,14 +844,18 @@ static const char *state_problem(const ModelInstance *m, const FmuState *s, char
         s->time > s->stop_time + time_tolerance(s->stop_time)) /* fmi2DoStep stops there */
         return describe(why, size, "time = %.17g is past stopTime = %.17g", s->time,
                         s->stop_time);
-    if (!(s->h >= 0 && isfinite(s->h) && s->w_h >= 0 && isfinite(s->w_h)) ||
-        s->jacobian_age < 0 || s->slow_steps < 0)
-        return describe(why, size, "the integrator's steps h = %g, w_h = %g or counters %d, %d "
-                        "are out of range", s->h, s->w_h, s->jacobian_age, s->slow_steps);
+    if (!(s->h >= 0 && isfinite(s->h) && s->w_h >= 0 && isfinite(s->w_h) &&
+          s->h_restart >= 0 && isfinite(s->h_restart)) ||
+        s->jacobian_age < 0 || s->slow_steps < 0 || s->slow_backoff < 0 ||
+        s->slow_backoff > SLOW_BACKOFF_MAX)
+        return describe(why, size, "the integrator's steps h = %g, w_h = %g, hRestart = %g or "
+                        "counters %d, %d, %d are out of range", s->h, s->w_h, s->h_restart,
+                        s->jacobian_age, s->slow_steps, s->slow_backoff);
     /* only Co-Simulation integrates, after the initialisation; only Model Exchange has events
      * that reinitialise states, and not before it */
     if ((model_exchange || before_simulation) &&
-        (s->h != 0 || s->w_h != 0 || s->jacobian_valid || s->jacobian_age || s->slow_steps))
+        (s->h != 0 || s->w_h != 0 || s->h_restart != 0 || s->jacobian_valid ||
+         s->jacobian_age || s->slow_steps || s->slow_backoff))
         return describe(why, size, "an instance in state %s has not integrated, but this state "
                         "has an integration step h = %g", state_name(s->fmi_state), s->h);
     if ((!model_exchange || before_simulation) && s->states_changed)
@@ -947,6 +954,8 @@ static void save_state(const ModelInstance *m, FmuState *s) {
     s->jacobian_valid = rt->jacobian_valid;
     s->jacobian_age = rt->jacobian_age;
     s->slow_steps = rt->slow_steps;
+    s->slow_backoff = rt->slow_backoff;
+    s->h_restart = rt->h_restart;
     s->parameters_changed = rt->parameters_changed;
     s->states_changed = rt->states_changed;
     s->terminate_requested = rt->terminate_requested;
@@ -968,6 +977,8 @@ static void restore_state(ModelInstance *m, const FmuState *s) {
     rt->jacobian_valid = s->jacobian_valid;
     rt->jacobian_age = s->jacobian_age;
     rt->slow_steps = s->slow_steps;
+    rt->slow_backoff = s->slow_backoff;
+    rt->h_restart = s->h_restart;
     rt->parameters_changed = s->parameters_changed;
     rt->states_changed = s->states_changed;
     rt->terminate_requested = s->terminate_requested;

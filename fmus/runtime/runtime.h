@@ -45,6 +45,12 @@ enum {
 
 #define DEFAULT_TOLERANCE 1e-6
 
+/* Rosenbrock23 renews a Jacobian after SLOW_STEPS steps that could not grow (cosimulation.c:
+ * jacobian_policy), that number doubled for each renewal in a row that found the Jacobian
+ * unchanged, at most SLOW_BACKOFF_MAX times. */
+#define SLOW_STEPS 3
+#define SLOW_BACKOFF_MAX 5
+
 /* A time event at T has come at t >= T - TIME_EVENT_TOLERANCE * max(1, |T|): an importer's
  * time arithmetic (start + n * step) and the runtime's (one rounding) may differ by an ulp or
  * two, and an event must not be missed, or met again in a step too short to take, for that. */
@@ -62,6 +68,10 @@ typedef struct {
     int jacobian_valid;          /* jacobian may be reused by Rosenbrock23 */
     int jacobian_age;            /* steps accepted with the current Jacobian */
     int slow_steps;              /* steps with an old Jacobian that could not grow */
+    int slow_backoff;            /* renewals in a row that found the Jacobian unchanged (up to
+                                  * SLOW_BACKOFF_MAX): the slow steps that renew it double */
+    double h_restart;            /* the step size the first step of the last communication step
+                                  * allowed: where the next one starts at most; 0: none */
     double w_h;                  /* the step w was (or is to be) factored for; 0: none */
     int parameters_changed;      /* a tunable parameter was set: calculate_parameters first */
     int states_changed;          /* a when-clause reinitialised a state in this event (ME) */
