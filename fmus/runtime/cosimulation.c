@@ -17,9 +17,10 @@
  *   3 Bogacki-Shampine 3 with a fixed step (ode3);  4 classical Runge-Kutta with a fixed step.
  * The fixed-step methods divide the communication step into ceil(h / solver.step) equal steps
  * (one step if solver.step = 0).
- * The adaptive ones keep their step size across communication points, never step past the
- * communication point and take at most solver.step (if > 0; but never a step too small to
- * advance the time).
+ * The adaptive ones keep their step size across communication points (the first step of one
+ * no larger than the first step of the last one allowed: new inputs start a transient there),
+ * never step past the communication point and take at most solver.step (if > 0; but never a
+ * step too small to advance the time).
  * No fmi2DoStep takes more than solver.maxSteps steps (accepted and rejected ones): a model, a
  * tolerance or a solver.step that would need more, also one restored from an FMU state, ends
  * the step with fmi2Discard (a smaller communication step needs fewer) instead of hanging the
