@@ -3,7 +3,9 @@ Python reference side by side in one run:
 
 - the 150 s speed-control test: wall time (with loading the FMUs) and stepping time, as real-time
   factors, against the time the FMUs' own calls take (the loop's profile);
-- the profile of one macro step: the time in each FMU's calls, and the loop's own;
+- the profile of one macro step: the time in each FMU's calls, and the loop's own; and what
+  each FMU's integrator did per macro step (steps, rejected steps, model evaluations,
+  Jacobians, factorisations of W: the work counters it logs under logInfo);
 - the UDDS drive cycle (1369 s) with the cycle driver at 10 ms, both transmissions and both
   vehicle sets;
 - the master's own overhead per macro step (three trivial FMUs), and our master against
@@ -15,6 +17,7 @@ Each figure is the best of REPEATS runs, with the range of the runs where it mat
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 import time
 
@@ -65,6 +68,37 @@ def compiled_runs(system, scenario, **options):
         runs += timed_run(system, scenario, 1, **options)
         profiles.append(fmu_seconds(system, scenario, **options))
     return runs, min(profiles, key=lambda p: sum(p[0].values()) + p[2])
+
+
+# The work counters an FMU of this project logs (logInfo) at the end of every fmi2DoStep,
+# counted since its instantiation (fmus/runtime/cosimulation.c).
+WORK = re.compile(r"(\d+) steps, (\d+) rejected, (\d+) evaluations, (\d+) Jacobians, "
+                  r"(\d+) factorizations, (\d+) events since the start")
+COUNTERS = ("steps", "rejected", "evaluations", "Jacobians", "factorizations", "events")
+
+
+class CountingCoSimulation(CoSimulation):
+    """A co-simulation whose FMUs log under logInfo (their work counters among it); self.logs
+    holds each instance's messages, also after the run."""
+
+    def _load(self):
+        super()._load()
+        self.logs = {name: slave.messages for name, slave in self.slaves.items()}
+        for slave in self.slaves.values():
+            slave.fmu.setDebugLogging(True, ["logInfo"])
+
+
+def fmu_work(system, scenario, **options):
+    """{instance: {counter: count per macro step}} of the FMUs that log the counters, from a
+    run with logging on (its timing is not used)."""
+    cosim = CountingCoSimulation(system, **options)
+    cosim.run(scenario)
+    n, work = cosim.timing["macro_steps"], {}
+    for instance, log in cosim.logs.items():
+        last = next((m for m in map(WORK.search, reversed(log)) if m), None)
+        if last:
+            work[instance] = {k: int(v) / n for k, v in zip(COUNTERS, last.groups())}
+    return work
 
 
 def spread(values, digits=3):
@@ -120,7 +154,12 @@ def profile(profiles):
     print("\nProfile of one macro step (speed-control test at 10 ms, compiled loop), us per "
           "macro step: each FMU's calls, and the loop's own work (controller, copies,\n"
           "recording, calling: the profiled run's stepping time less the FMU calls and the "
-          "clock readings); 'unprofiled' is the stepping time without the profile.")
+          "clock readings); 'unprofiled' is the stepping time without the profile.\n"
+          "Then per FMU and macro step what its integrator did (a run with logInfo on): steps "
+          "accepted and rejected, model evaluations (with the event iteration\n"
+          "at the communication point), Jacobians (each one evaluation per state a "
+          "derivative depends on), LU factorisations of W; and its doStep time per evaluation.")
+    sc = scenarios.load("speed-control")
     for transmission, (system, calls, n, own, stepping) in profiles.items():
         cells = []
         for instance, _ in system.instances:
@@ -132,6 +171,12 @@ def profile(profiles):
         print(f"  {transmission}: {'; '.join(cells)}; all FMUs {inside:.2f} "
               f"({100 * inside / (inside + own):.0f} %), loop {own:.2f}; unprofiled "
               f"{stepping / n * 1e6:.2f}")
+        for instance, w in fmu_work(system, sc, step=0.01).items():
+            per_evaluation = calls[(instance, "fmi2DoStep")] / n * 1e6 / w["evaluations"]
+            print(f"    {instance:<12} {w['steps']:6.2f} steps + {w['rejected']:.3f} rejected, "
+                  f"{w['evaluations']:6.2f} evaluations, {w['Jacobians']:.3f} Jacobians, "
+                  f"{w['factorizations']:.2f} factorisations; {per_evaluation:.3f} us per "
+                  "evaluation")
 
 
 def drive_cycle(name="udds"):
