@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 from . import classes, codegen, flatten, index_reduction, ir, model_description, package, solve, structure
 from .errors import ModelError, ModelWarning
+from .linear_blocks import mark_linear
 
 SOLVER_METHOD = "solver.method"
 SOLVER_STEP = "solver.step"
@@ -76,6 +77,7 @@ def translate(path: str, model_name: str) -> Translation:
                if discretes else ")"))
         init_steps = solve.solve_blocks(init_blocks, types, model.arrays, fixed)
     _check_parameters(model, roles)
+    mark_linear(eval_steps + (init_steps or []), model.arrays)
 
     slots = _value_references(model, roles)
     c = codegen.CModel(model, slots, model.arrays)

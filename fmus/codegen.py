@@ -7,12 +7,14 @@ shared runtime.
 """
 from __future__ import annotations
 
+import copy
 import math
 import re
 from dataclasses import dataclass
 
 from . import ir
 from .errors import ModelError
+from .linear_blocks import derivative_of
 from .solve import Assignment, NonlinearBlock
 from .structure import derivative_name
 
@@ -483,7 +485,8 @@ class CModel:
         return lines
 
     def residual_function(self, block: NonlinearBlock) -> str:
-        lines = [f"/* nonlinear block {block.index}: Newton on {', '.join(block.tearing)} */",
+        how = "linear in" if block.linear is not None else "Newton on"
+        lines = [f"/* nonlinear block {block.index}: {how} {', '.join(block.tearing)} */",
                  f"static int residual_{block.index}(ModelInstance *m, const double *x, "
                  "double *res) {",
                  "    int bad_subscript = 0;"]
@@ -498,21 +501,58 @@ class CModel:
         lines += ["    return MODEL_OK;", "}"]
         return "\n".join(lines)
 
+    def jacobian_function(self, block: NonlinearBlock) -> str:
+        """The C function that writes the Jacobian of a linear block (row major), from the
+        derivatives of its inner variables; none of it depends on the block's variables."""
+        n, linear = len(block.tearing), block.linear
+        names = CNames()
+        slots = dict(self.slots)
+        for target, k, _ in linear.derivatives:
+            name = derivative_of(target, k)
+            slots[name] = VariableSlot(name, ir.REAL, -1, "l", names(
+                name, f"d_{c_identifier(target)}" + (f"_{k + 1}" if n > 1 else "")))
+        printer = copy.copy(self)       # the same C names, and these derivatives as locals
+        printer.slots = slots
+        used = {node.name for row in linear.rows for d in row for node in ir.walk(d)
+                if isinstance(node, ir.Ref)}
+        body = []
+        for target, k, d in reversed(linear.derivatives):   # only those used, in order
+            name = derivative_of(target, k)
+            if name in used:
+                used |= {node.name for node in ir.walk(d) if isinstance(node, ir.Ref)}
+                body.insert(0, f"    const double {slots[name].macro} = {printer.expr(d)};  "
+                               f"/* d({c_comment(target)})/d({c_comment(block.tearing[k])}) */")
+        body += [f"    jacobian[{i * n + k}] = {printer.expr(d)};"
+                 for i, row in enumerate(linear.rows) for k, d in enumerate(row)]
+        return "\n".join(
+            [f"/* nonlinear block {block.index}: d(residuals)/d({', '.join(block.tearing)}), "
+             "free of them */",
+             f"static int jacobian_{block.index}(ModelInstance *m, double *jacobian) {{",
+             "    int bad_subscript = 0;"] + body +
+            [_subscript_check("    ", f"nonlinear block {block.index}"), "    return MODEL_OK;", "}"])
+
     def solve_call(self, block: NonlinearBlock, indent: str) -> list:
         n = len(block.tearing)
         places = sorted({str(eq.location) for eq in block.residuals + [a.equation for a in block.inner]})
-        description = f"block {block.index} ({', '.join(places[:3])}{', ...' if len(places) > 3 else ''})"
+        description = f"{block.index} ({', '.join(places[:3])}{', ...' if len(places) > 3 else ''})"
         nominal = ", ".join(repr(float(self.model.variables[v].nominal or 1.0))
                             if v in self.model.variables else "1.0" for v in block.tearing)
         names = ", ".join(c_string(v) for v in block.tearing)
         guess = ", ".join(self.var(v) for v in block.tearing)
+        if block.linear is not None:
+            solve = (f"solve_linear(m, {c_string(description)}, {n}, x, names, "
+                     f"residual_{block.index}, jacobian_{block.index})")
+        else:
+            solve = (f"solve_nonlinear(m, {c_string(description)}, {n}, x, nominal, names, "
+                     f"residual_{block.index})")
         return [f"{indent}{{   /* nonlinear block {block.index}: {n} unknown(s), "
-                f"{len(block.inner)} computed from them */",
-                f"{indent}    static const double nominal[{n}] = {{{nominal}}};",
+                f"{len(block.inner)} computed from them"
+                f"{', linear in them' if block.linear is not None else ''} */"] + (
+                [] if block.linear is not None else
+                [f"{indent}    static const double nominal[{n}] = {{{nominal}}};"]) + [
                 f"{indent}    static const char *const names[{n}] = {{{names}}};",
                 f"{indent}    double x[{n}] = {{{guess}}};",
-                f"{indent}    if (solve_nonlinear(m, {c_string(description)}, {n}, x, nominal, "
-                f"names, residual_{block.index}) != MODEL_OK) return MODEL_ERROR;",
+                f"{indent}    if ({solve} != MODEL_OK) return MODEL_ERROR;",
                 f"{indent}}}"]
 
     def steps(self, steps: list, indent: str = "    ", set_pre=(), checks=()) -> list:
@@ -694,7 +734,8 @@ def print_model_c(c: CModel, guid: str, eval_steps: list, init_steps,
     out.append("")
     blocks = [b for b in eval_steps + (init_steps or []) if isinstance(b, NonlinearBlock)]
     # Residual and model functions reference the Modelica functions: print those first.
-    residuals = [c.residual_function(b) for b in blocks]
+    residuals = [c.residual_function(b) for b in blocks] + [
+        c.jacobian_function(b) for b in blocks if b.linear is not None]
     evaluate = c.steps(eval_steps, checks=checks)
     conditions = c.conditions()
     init = (c.steps(init_steps, set_pre=getattr(c, "initial_discretes", ()), checks=checks)

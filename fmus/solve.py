@@ -30,11 +30,14 @@ class Assignment:
 @dataclass
 class NonlinearBlock:
     """Newton on `tearing` (variable names); `inner` assignments are computed from them in
-    order, then `residuals` (equations) must vanish."""
+    order, then `residuals` (equations) must vanish.  `linear`: the Jacobian
+    (linear_blocks.LinearJacobian) of a block whose residuals are affine in `tearing`, which
+    is solved directly instead."""
     tearing: list
     inner: list          # Assignment
     residuals: list      # ir.Equation
     index: int = 0       # numbered by codegen
+    linear: object = None
 
 
 def _is_zero(e):

@@ -1,4 +1,6 @@
-/* newton.c - solve_nonlinear: damped Newton with a finite-difference Jacobian.
+/* newton.c - the algebraic blocks: solve_nonlinear, damped Newton with a finite-difference
+ * Jacobian, and solve_linear, one LU solve with the exporter's symbolic Jacobian for the blocks it
+ * has proven linear.
  *
  * Convergence is judged on the scaled Newton correction, which unlike the residual has the units
  * of the unknowns: converged when |dx_i| <= NEWTON_TOLERANCE * max(|x_i|, nominal_i) for all i;
@@ -51,9 +53,10 @@ static double residual_norm(ModelInstance *m, ResidualFunction residual, const d
     return isfinite(sum) ? sqrt(sum) : INFINITY;
 }
 
-static void report_failure(ModelInstance *m, const char *description, size_t n, const double *x,
-                           const char *const *names, const char *reason, double norm,
-                           int iterations) {
+/* Logs "<kind> block <description> failed at t = ...: <reason>; unknowns: <name> = <value>, ..."
+ * (reason says why, and after how many iterations). */
+static void report_failure(ModelInstance *m, const char *kind, const char *description, size_t n,
+                           const double *x, const char *const *names, const char *reason) {
     char unknowns[600] = "";
     size_t used = 0;
     for (size_t i = 0; i < n && used < sizeof(unknowns); i++) {
@@ -62,19 +65,20 @@ static void report_failure(ModelInstance *m, const char *description, size_t n, 
         if (written < 0) break;
         used += (size_t)written;
     }
-    model_log_error(m,
-                    "nonlinear block %s failed at t = %.17g: %s (residual norm %g after %d "
-                    "iterations); unknowns: %s",
-                    description, m->time, reason, norm, iterations, unknowns);
+    model_log_error(m, "%s block %s failed at t = %.17g: %s; unknowns: %s", kind, description,
+                    m->time, reason, unknowns);
+}
+
+static int too_large(ModelInstance *m, const char *kind, const char *description, size_t n) {
+    if (n <= MODEL.max_block_size) return 0;
+    model_log_error(m, "%s block %s has %zu unknowns, more than max_block_size = %zu", kind,
+                    description, n, MODEL.max_block_size);
+    return 1;
 }
 
 int solve_nonlinear(ModelInstance *m, const char *description, size_t n, double *x,
                     const double *nominal, const char *const *names, ResidualFunction residual) {
-    if (n > MODEL.max_block_size) {
-        model_log_error(m, "nonlinear block %s has %zu unknowns, more than max_block_size = %zu",
-                        description, n, MODEL.max_block_size);
-        return MODEL_ERROR;
-    }
+    if (too_large(m, "nonlinear", description, n)) return MODEL_ERROR;
     double *jacobian = m->newton_work;
     double *f = jacobian + n * n, *f_trial = f + n, *dx = f_trial + n, *x_trial = dx + n;
     double *x_guess = x_trial + n;
@@ -156,9 +160,47 @@ int solve_nonlinear(ModelInstance *m, const char *description, size_t n, double 
     if (!at_x) residual(m, x, f); /* leave the model's variables at the solution */
     return MODEL_OK;
 
-failed:
-    report_failure(m, description, n, x, names, reason, norm, iteration);
+failed:;
+    char why[200];
+    snprintf(why, sizeof(why), "%s (residual norm %g after %d iterations)", reason, norm,
+             iteration);
+    report_failure(m, "nonlinear", description, n, x, names, why);
     /* never leave NaNs from a failed iterate behind as the next initial guess */
+    memcpy(x, x_guess, n * sizeof(double));
+    residual(m, x, f);
+    return MODEL_ERROR;
+}
+
+int solve_linear(ModelInstance *m, const char *description, size_t n, double *x,
+                 const char *const *names, ResidualFunction residual, JacobianFunction jacobian) {
+    if (too_large(m, "linear", description, n)) return MODEL_ERROR;
+    double *a = m->newton_work, *f = a + n * n, *x_guess = f + n;
+    int *pivots = RUNTIME(m)->newton_pivots;
+    const char *reason;
+
+    memcpy(x_guess, x, n * sizeof(double));
+    if (!isfinite(residual_norm(m, residual, x, f, n))) {
+        reason = "the residual is not finite at the initial guess";
+        goto failed;
+    }
+    if (jacobian(m, a) != MODEL_OK) {
+        reason = "the Jacobian could not be evaluated";
+        goto failed;
+    }
+    if (lu_factor(a, n, pivots) != MODEL_OK) {
+        reason = "singular (or not finite) Jacobian";
+        goto failed;
+    }
+    lu_solve(a, n, pivots, f); /* the correction from the guess to the solution, negated */
+    for (size_t i = 0; i < n; i++) x[i] -= f[i];
+    if (!isfinite(residual_norm(m, residual, x, f, n))) {
+        reason = "the residual is not finite at the solution";
+        goto failed;
+    }
+    return MODEL_OK;
+
+failed:
+    report_failure(m, "linear", description, n, x, names, reason);
     memcpy(x, x_guess, n * sizeof(double));
     residual(m, x, f);
     return MODEL_ERROR;

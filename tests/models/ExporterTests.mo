@@ -120,6 +120,32 @@ package ExporterTests "Small models with closed-form solutions, for testing the 
     annotation(Documentation(info = "<html><p>a = (F - mu m g)/(m (1 + mu h)).</p></html>"));
   end LinearLoop;
 
+  model LinearSingular "A linear loop whose matrix becomes singular at a time event"
+    parameter Real T(unit = "s") = 10 "Time from which the loop is singular";
+    Real k(unit = "1") "Coefficient of the loop, 1 + time before T, 0 after";
+    Real x(unit = "1") "Equals 1/(1 + time) before T";
+    Real y(unit = "1") "Equals x";
+    Real s(unit = "s", start = 0, fixed = true) "Integral of x: log(1 + time) before T";
+  equation
+    k = if time < T then 1 + time else 0;
+    x = y;
+    (k + 1) * x - y = 1;
+    der(s) = x;
+    annotation(Documentation(info = "<html><p>The loop's matrix [1, -1; k + 1, -1] has the
+determinant k: x = y = 1/k, and no solution from T on, where the FMU must stop with an error
+that names the loop's unknowns and the time.</p></html>"));
+  end LinearSingular;
+
+  model KinkedLoop "A loop linear on either side of a kink, which Newton's method solves"
+    Real x(start = 0) "Equals 1 + time/2";
+    Real y "Equals abs(x)";
+  equation
+    x + y = 2 + time;
+    y = abs(x);
+    annotation(Documentation(info = "<html><p>Piecewise linear, so not linear: the exporter
+keeps Newton's method for it.</p></html>"));
+  end KinkedLoop;
+
   model NonlinearLoop "Two algebraic unknowns in a nonlinear loop with a known solution"
     Real p "Equals 1 + t";
     Real q "Equals 2 + t";
