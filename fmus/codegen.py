@@ -485,8 +485,9 @@ class CModel:
         return lines
 
     def residual_function(self, block: NonlinearBlock) -> str:
-        how = "linear in" if block.linear is not None else "Newton on"
-        lines = [f"/* nonlinear block {block.index}: {how} {', '.join(block.tearing)} */",
+        what = (f"linear block {block.index}: residuals affine in" if block.linear is not None
+                else f"nonlinear block {block.index}: Newton on")
+        lines = [f"/* {what} {', '.join(block.tearing)} */",
                  f"static int residual_{block.index}(ModelInstance *m, const double *x, "
                  "double *res) {",
                  "    int bad_subscript = 0;"]
@@ -497,7 +498,7 @@ class CModel:
         for k, eq in enumerate(block.residuals):
             lines.append(f"    /* {eq.location}: {c_comment(eq.text)} */")
             lines.append(f"    res[{k}] = {self.expr(eq.residual)};")
-        lines.append(_subscript_check("    ", f"nonlinear block {block.index}"))
+        lines.append(_subscript_check("    ", f"{_kind(block)} block {block.index}"))
         lines += ["    return MODEL_OK;", "}"]
         return "\n".join(lines)
 
@@ -525,11 +526,12 @@ class CModel:
         body += [f"    jacobian[{i * n + k}] = {printer.expr(d)};"
                  for i, row in enumerate(linear.rows) for k, d in enumerate(row)]
         return "\n".join(
-            [f"/* nonlinear block {block.index}: d(residuals)/d({', '.join(block.tearing)}), "
+            [f"/* linear block {block.index}: d(residuals)/d({', '.join(block.tearing)}), "
              "free of them */",
              f"static int jacobian_{block.index}(ModelInstance *m, double *jacobian) {{",
              "    int bad_subscript = 0;"] + body +
-            [_subscript_check("    ", f"nonlinear block {block.index}"), "    return MODEL_OK;", "}"])
+            [_subscript_check("    ", f"linear block {block.index} (Jacobian)"), "    return MODEL_OK;",
+             "}"])
 
     def solve_call(self, block: NonlinearBlock, indent: str) -> list:
         n = len(block.tearing)
@@ -545,9 +547,8 @@ class CModel:
         else:
             solve = (f"solve_nonlinear(m, {c_string(description)}, {n}, x, nominal, names, "
                      f"residual_{block.index})")
-        return [f"{indent}{{   /* nonlinear block {block.index}: {n} unknown(s), "
-                f"{len(block.inner)} computed from them"
-                f"{', linear in them' if block.linear is not None else ''} */"] + (
+        return [f"{indent}{{   /* {_kind(block)} block {block.index}: {n} unknown(s), "
+                f"{len(block.inner)} computed from them */"] + (
                 [] if block.linear is not None else
                 [f"{indent}    static const double nominal[{n}] = {{{nominal}}};"]) + [
                 f"{indent}    static const char *const names[{n}] = {{{names}}};",
@@ -673,6 +674,11 @@ def _targets(step) -> set:
     if isinstance(step, Assignment):
         return {step.target}
     return set(step.tearing) | {a.target for a in step.inner}
+
+
+def _kind(block: NonlinearBlock) -> str:
+    """How the runtime's messages call a block: linear (solved directly) or nonlinear."""
+    return "linear" if block.linear is not None else "nonlinear"
 
 
 def _mentions_phase(e, name: str) -> bool:

@@ -1,13 +1,14 @@
 """How each sorted block is solved.
 
 A one-equation block whose unknown enters linearly becomes an explicit assignment
-(`v = -b/a` from `a*v + b = 0`, with a and b free of v).  Every other block is solved by
-Newton's method in the runtime; before that it is torn: the equations that can be solved
-explicitly for one of the block's unknowns, given the others, become assignments inside the
-residual function, so Newton iterates only on the few tearing variables.  Tearing does not
-solve through a division by an expression that can be zero while the model runs (a Lagrange
-multiplier from `m a = -lambda x / L`, zero where x is): only by a constant or by parameters
-non-zero at their values; another choice of tearing variables avoids the others.
+(`v = -b/a` from `a*v + b = 0`, with a and b free of v).  Every other block is torn: the
+equations that can be solved explicitly for one of the block's unknowns, given the others,
+become assignments inside the residual function, so the runtime solves only for the few tearing
+variables - by Newton's method, or directly where linear_blocks.py proves the residuals affine
+in them.  Tearing does not solve through a division by an expression that can be zero while
+the model runs (a Lagrange multiplier from `m a = -lambda x / L`, zero where x is): only by a
+constant or by parameters non-zero at their values; another choice of tearing variables avoids
+the others.
 """
 from __future__ import annotations
 

@@ -2,10 +2,11 @@
 exporter's symbolic Jacobian), everything else by Newton's method: the exporter's proof of
 linearity, the closed-form results, and the error at a singular matrix."""
 import re
+import zipfile
 
 import numpy as np
 import pytest
-from conftest import TEST_MODELS, simulate_logged
+from conftest import TEST_MODELS, project_fmu, simulate_logged
 
 from fmus import ir
 from fmus.build import translate
@@ -71,7 +72,7 @@ def test_a_function_of_known_variables_only_is_a_coefficient():
 
 
 @pytest.mark.parametrize("model,solver", [
-    ("LinearLoop", "solve_linear"), ("LinearSingular", "solve_linear"),
+    ("LinearLoop", "solve_linear"), ("LinearSingular", "solve_linear"), ("LinearPair", "solve_linear"),
     ("NonlinearLoop", "solve_nonlinear"), ("KinkedLoop", "solve_nonlinear"),
     ("Faults", "solve_nonlinear")])
 def test_the_exporter_chooses_the_solver_by_linearity(model, solver):
@@ -79,6 +80,15 @@ def test_the_exporter_chooses_the_solver_by_linearity(model, solver):
     assert f"{solver}(m," in model_c
     other = {"solve_linear": "solve_nonlinear", "solve_nonlinear": "solve_linear"}[solver]
     assert f"{other}(m," not in model_c
+
+
+@pytest.mark.parametrize("stem", ["Vehicle", "VehicleAT", "VehicleCVT"])
+def test_the_vehicles_load_transfer_loop_is_solved_directly(stem):
+    """Body acceleration and load transfer: a third of the Vehicle's work under Newton."""
+    with zipfile.ZipFile(project_fmu(stem)) as fmu:
+        model_c = fmu.read("sources/model.c").decode()
+    assert model_c.count("solve_linear(m,") == 1 and "solve_nonlinear(m," not in model_c
+    assert "linear block 1: residuals affine in chassis.body.a" in model_c
 
 
 def simulate(fmu, interface, **kwargs):
@@ -94,6 +104,18 @@ def test_linear_block_matches_its_closed_form(test_fmu, interface):
     # one LU solve: exact to rounding, not to a Newton tolerance
     assert np.max(np.abs(result["x"] - 1 / (1 + t))) < 4e-16
     assert np.array_equal(result["x"], result["y"])
+
+
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_linear_block_of_two_tearing_variables_matches_its_closed_form(test_fmu, interface):
+    model_c = translate(TEST_MODELS, "ExporterTests.LinearPair").model_c
+    assert re.search(r'solve_linear\(m, "[^"]*", 2, ', model_c)   # two tearing variables
+    result, log = simulate(test_fmu("LinearPair"), interface, output=["x", "y", "w"])
+    assert result is not None, log
+    t = result["time"]
+    assert np.max(np.abs(result["x"] - (1 + t))) < 1e-14
+    assert np.max(np.abs(result["y"] - (2 - t))) < 1e-14
+    assert np.max(np.abs(result["w"] - 3)) < 1e-14
 
 
 @pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])

@@ -15,7 +15,7 @@ from fmpy.validation import validate_fmu
 
 TEST_MODELS = ["Decay", "MassSpringDamper", "LinearLoop", "NonlinearLoop", "Table", "Counter",
                "Driven", "Quadrature", "WhenAtStart", "WhileLoop", "NoEventSmooth",
-               "InitialDependencies"]
+               "InitialDependencies", "LinearPair", "LinearSingular"]
 PROJECT_FMUS = sorted(glob.glob(os.path.join(FMU_DIR, "*.fmu")))
 
 

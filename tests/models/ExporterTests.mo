@@ -136,6 +136,21 @@ determinant k: x = y = 1/k, and no solution from T on, where the FMU must stop w
 that names the loop's unknowns and the time.</p></html>"));
   end LinearSingular;
 
+  model LinearPair "A linear loop of two tearing variables whose coefficients change with time"
+    Real c(unit = "1") "Coefficient 2 + time";
+    Real x(unit = "1") "Equals 1 + time";
+    Real y(unit = "1") "Equals 2 - time";
+    Real w(unit = "1") "Equals x + y = 3";
+  equation
+    c = 2 + time;
+    w = x + y;
+    c * x + time * w = c * (1 + time) + 3 * time;
+    2 * time * x + c * y = 2 * time * (1 + time) + c * (2 - time);
+    annotation(Documentation(info = "<html><p>No equation can be solved for x or y through a
+constant coefficient, so two unknowns are torn; the matrix [c + time, time; 2 time, c] (with w
+substituted) is regular for time &gt;= 0: its determinant is 4 + 6 time.</p></html>"));
+  end LinearPair;
+
   model KinkedLoop "A loop linear on either side of a kink, which Newton's method solves"
     Real x(start = 0) "Equals 1 + time/2";
     Real y "Equals abs(x)";
