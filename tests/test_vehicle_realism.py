@@ -4,12 +4,13 @@ speed controller, and the energy audit with brake and clutch dissipation. Checke
 forms (sliding friction, kinematics, the Willans line, the efficiency law) and invariants, on the
 project FMUs with the `paper` and `hmmwv` sets applied as start values."""
 import math
+import re
 import subprocess
 import sys
 
 import numpy as np
 import pytest
-from conftest import FMU_DIR, ROOT, project_fmu
+from conftest import FMU_DIR, ROOT, project_fmu, simulate_logged
 from slave import Slave
 
 from cosim import scenario as scenarios
@@ -91,6 +92,55 @@ def test_braked_vehicle_holds_on_a_30_percent_grade():
     with Slave(project_fmu("Vehicle"), start=start) as car:
         assert car.run(3.0, 0.01, ["v"])["v"][-1] < -1.0
 
+
+
+# The work counters the FMUs log at the end of every fmi2DoStep (fmus/runtime/cosimulation.c).
+WORK = re.compile(r"(\d+) steps, (\d+) rejected, (\d+) evaluations")
+
+
+def test_vehicle_held_on_a_grade_against_the_drive_torque_is_at_rest_in_few_steps():
+    """hmmwv set with 500 kg on 3 %, the cycle driver's hold brake (0.3) against the 100 N m the
+    AT passes from the idling engine in first gear (98.8 N m in the UDDS run): the front axle's
+    equilibrium is at w = 0, where the final drive's loss changes direction. With a loss law
+    that jumped there by tau i (1/eta - eta), 36 N m at the axle, the axle chattered across 0
+    (|a| up to 3e-3 m/s2) and Rosenbrock23 took about 10 700 steps per 10 ms resolving it;
+    with the regularised direction (Mechanics.PartialGear) the vehicle is at rest (a = 0) in
+    about one step per communication step. The torques balance at the wheels: what the brakes
+    hold (T_max b tanh(w/w_reg) per axle) plus the grade and road load and the wheel friction
+    is the drive torque, which lies between the forward and overrun laws of the final drives,
+    tau i eta and tau i / eta; neither final drive makes power."""
+    values = set_values("Vehicle", "hmmwv")
+    tau, theta, brake, payload = 100.0, math.atan(0.03), 0.3, 500.0
+    start = dict(values, tau_prop=tau, grade=theta, brake=brake)
+    start["chassis.payload"] = payload
+    result, log = simulate_logged(project_fmu("Vehicle"), fmi_type="CoSimulation",
+                                  stop_time=10.0, output_interval=0.01, start_values=start,
+                                  output=["v", "a", "w_front", "w_rear",
+                                          "chassis.finalDriveFront.P_loss",
+                                          "chassis.finalDriveRear.P_loss"], debug_logging=True)
+    assert result is not None, log[-2000:]
+    steps = int(WORK.findall(log)[-1][0])
+    assert steps < 3 * 1000, f"{steps} integrator steps in 1000 communication steps"
+    late = result["time"] >= 1.0
+    assert np.max(np.abs(result["a"][late])) < 1e-9
+    v, w_f, w_r = (result[name][-1] for name in ("v", "w_front", "w_rear"))
+    assert max(abs(v), abs(w_f * R_WHEEL), abs(w_r * R_WHEEL)) < 1e-4      # held: < 0.1 mm/s
+
+    m = values["chassis.m"] + payload
+    t_brake, front, w_reg = values["chassis.T_brake_max"], values["chassis.brake_front"], 2e-3
+    held = (front * t_brake * brake * math.tanh(w_f / w_reg)
+            + (1 - front) * t_brake * brake * math.tanh(w_r / w_reg))
+    road = (m * G * math.sin(theta)
+            + m * G * (values["chassis.Cr"] + values["chassis.Cr_v2"] * v ** 2)
+            * math.cos(theta) * math.tanh(v / 0.1)
+            + 0.5 * 1.23 * values["chassis.A"] * values["chassis.Cd"] * v * abs(v))
+    friction = 2 * 0.10 * (w_f + w_r)
+    drive = held + R_WHEEL * road + friction
+    i, eta = values["chassis.i_final"], values["chassis.eta_final"]
+    assert tau * i * eta - 1e-6 <= drive <= tau * i / eta + 1e-6
+    assert held > 0                                    # the brakes hold it back from rolling
+    for gear in ("Front", "Rear"):
+        assert np.all(result[f"chassis.finalDrive{gear}.P_loss"] >= 0)
 
 def speed_control(transmission, vehicle, grade, duration, kmh, brake=True):
     scenario = scenarios.parse({"duration": duration, "grade": grade, "vehicle": vehicle,
