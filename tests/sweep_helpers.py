@@ -65,3 +65,15 @@ def data_rows(path) -> int:
     except FileNotFoundError:
         return 0
     return max(content.count(b"\n") - 1, 0)
+
+
+CRASHING_MASS = 2500.0
+
+
+def run_cases_crashing(tasks, plugin):
+    """cosim.sweep.worker.run_cases, but the worker process dies (os._exit) in a batch holding a
+    case of vehicle.chassis.m = CRASHING_MASS, as in a case that crashes its FMU."""
+    from cosim.sweep.worker import run_cases
+    if any(task.parameters.get("vehicle.chassis.m") == CRASHING_MASS for task in tasks):
+        os._exit(70)
+    return run_cases(tasks, plugin)

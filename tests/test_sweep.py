@@ -11,10 +11,12 @@ from types import SimpleNamespace
 import pytest
 from conftest import project_fmu
 from sweep_helpers import (
+    CRASHING_MASS,
     FMU_DIR,
     ROOT,
     data_rows,
     read_table,
+    run_cases_crashing,
     run_sweep,
     sweep_command,
     write_cycle_scenario,
@@ -25,7 +27,7 @@ from cosim import scenario as scenarios
 from cosim.cycle_table import lockup_changes
 from cosim.run import simulate
 from cosim.summary import summarize
-from cosim.sweep import TableError, load, run_study, table_path
+from cosim.sweep import TableError, load, run_study, runner, table_path
 from cosim.sweep.table import Table
 from cosim.sweep.worker import FMUFiles, Task, code_digest, simulate_case
 
@@ -42,8 +44,8 @@ def expected_cell(value) -> str:
 
 def test_local_cluster_rows_are_the_in_process_runs_to_the_bit(tmp_path):
     """8 cases (AT and CVT on a speed-control test and the start of the UDDS, each vehicle set,
-    payload and lock-up setting somewhere) on 2 local workers give the figures that
-    cosim.run.simulate gives for the same runs here, to the last bit."""
+    payload and lock-up setting somewhere) on 2 local workers, in batches of 3 cases per task,
+    give the figures that cosim.run.simulate gives for the same runs here, to the last bit."""
     directory = str(tmp_path)
     write_cycle_scenario(directory)
     path = write_study(directory, 'systems = ["at", "cvt"]\n[design]\ntype = "table"\n' + "".join(
@@ -53,7 +55,7 @@ def test_local_cluster_rows_are_the_in_process_runs_to_the_bit(tmp_path):
                             ("udds-short.toml", "hmmwv", 0.0, False))), scenario=None)
     study = load(path, fmu_dir=FMU_DIR)
     assert len(study.cases) == 8
-    outcome = run_study(study, out=str(tmp_path / "results"), workers=2, progress=False)
+    outcome = run_study(study, out=str(tmp_path / "results"), workers=2, progress=False, batch=3)
     assert (outcome.ok, outcome.failed, outcome.total) == (8, 0, 8)
     rows = read_table(table_path(study, str(tmp_path / "results")))
     assert len(rows) == 8 and len({r["case"] for r in rows}) == 8
@@ -81,11 +83,18 @@ def test_local_cluster_rows_are_the_in_process_runs_to_the_bit(tmp_path):
         assert (row["epa_violations"] != "") == driven and (row["j2951_RMSSE_kmh"] != "") == driven
         if driven:        # the driver keeps inside the EPA's speed tolerance on a dry flat road
             assert row["epa_violations"] == "0" and float(row["fuel_L_per_100km"]) > 0
-def test_a_failing_case_is_recorded_with_its_message_and_the_study_goes_on(tmp_path):
-    # a zero wheel radius makes the Vehicle FMU's equations fail (not finite)
+        assert float(row["wall_time_s"]) > 0
+    # each case's own wall time, not its batch's
+    assert len({r["wall_time_s"] for r in rows}) == 8
+
+
+@pytest.mark.parametrize("batch", [[], ["--batch", "3"]], ids=["auto", "one-batch"])
+def test_a_failing_case_is_recorded_with_its_message_and_the_study_goes_on(tmp_path, batch):
+    # a zero wheel radius makes the Vehicle FMU's equations fail (not finite); with --batch 3
+    # the failing case shares its task with the two others, which still run and are recorded
     path = write_study(str(tmp_path), 'systems = ["at"]\n[factors]\n"vehicle.chassis.R" = [0.465, 0.0, 0.5]\n')
     out = str(tmp_path / "results")
-    done = run_sweep(path, "--out", out, "--workers", "2", "--quiet")
+    done = run_sweep(path, "--out", out, "--workers", "2", "--quiet", *batch)
     assert done.returncode == 1, done.stderr
     assert "1 failed" in done.stdout
     rows = {r["vehicle.chassis.R"]: r for r in read_table(os.path.join(out, "study", "cases.csv"))}
@@ -94,6 +103,8 @@ def test_a_failing_case_is_recorded_with_its_message_and_the_study_goes_on(tmp_p
     assert rows["0.0"]["fuel_kg"] == ""
     assert rows["0.465"]["status"] == rows["0.5"]["status"] == "ok"
     assert float(rows["0.5"]["fuel_kg"]) > 0
+    if batch:
+        assert len({r["worker"] for r in rows.values()}) == 1     # one task ran the three
     assert "## Cases that failed" in open(os.path.join(out, "study", "report", "summary.md")).read()
 
 
@@ -224,9 +235,25 @@ def test_a_case_that_kills_its_worker_twice_is_a_failed_row_and_a_lost_one_no_ro
         def result(self):
             raise self.error
     from types import SimpleNamespace
-    row = _result(Future(KilledWorker("case-abc", SimpleNamespace(address="tcp://127.0.0.1:1"), 1)))
+    killed = KilledWorker("cases-abc", SimpleNamespace(address="tcp://127.0.0.1:1"), 1)
+    [row] = _result(Future(killed), alone=True)
     assert row["status"] == "failed" and "died, 2 times" in row["error"]
-    assert _result(Future(OSError("scheduler gone"))) is None    # not the case's fault: rerun by --resume
+    assert _result(Future(killed), alone=False) is killed     # its cases: run again, each alone
+    assert _result(Future(OSError("scheduler gone")), alone=False) is None    # rerun by --resume
+
+
+def test_the_batch_size_grows_for_short_cases_and_stays_one_for_long_ones():
+    from cosim.sweep.runner import IN_FLIGHT_PER_THREAD, TASK_SECONDS, batch_size
+    assert TASK_SECONDS == 1.0 and IN_FLIGHT_PER_THREAD == 4
+    assert batch_size([], 10000, 2) == 1                       # nothing finished: one case
+    assert batch_size([0.01] * 5, 10000, 2) == 100             # 1 s of 10 ms cases
+    assert batch_size([0.115, 0.125], 10000, 2) == 8           # the speed-control test
+    assert batch_size([0.02, 0.18], 10000, 2) == 10            # the mean of mixed cases
+    assert batch_size([0.6], 10000, 2) == 1 and batch_size([30.0], 10000, 64) == 1
+    # the cases left make at least 4 tasks per worker thread: the tail is short tasks
+    assert batch_size([0.01], 80, 2) == 10 and batch_size([0.01], 7, 2) == 1
+    assert batch_size([0.01], 10000, 1000) == 2
+    assert batch_size([0.0], 100, 1) == 25
 
 
 def test_a_fresh_run_keeps_the_previous_table(tmp_path):
@@ -242,3 +269,22 @@ def test_a_fresh_run_keeps_the_previous_table(tmp_path):
     again.close()
     assert [r["case"] for r in read_table(str(tmp_path / "cases.previous.csv"))] == ["a1"]
     assert read_table(path) == []
+
+
+def test_a_batch_that_kills_its_workers_runs_again_case_by_case(tmp_path, monkeypatch):
+    """A batch whose worker dies twice (allowed-failures 1) is run again one case per task,
+    each alone: the case that kills its worker is a failed row, the others of its batch are
+    run (the scheduler blames a worker's death on every task the worker holds: run side by
+    side, an innocent case would be failed too)."""
+    monkeypatch.setattr(runner, "run_cases", run_cases_crashing)
+    # the crashing case in the first batch of 3; 15 cases: some wait while it runs alone
+    masses = [2400.0, CRASHING_MASS] + [2600.0 + 10.0 * k for k in range(13)]
+    path = write_study(str(tmp_path), 'systems = ["at"]\n[factors]\n'
+                                      f'"vehicle.chassis.m" = {masses}\n')
+    study = load(path, fmu_dir=FMU_DIR)
+    outcome = run_study(study, out=str(tmp_path / "results"), workers=1, progress=False, batch=3)
+    rows = {r["vehicle.chassis.m"]: r for r in read_table(table_path(study, str(tmp_path / "results")))}
+    assert (outcome.ok, outcome.failed, outcome.lost, len(rows)) == (14, 1, 0, 15)
+    assert rows[repr(CRASHING_MASS)]["status"] == "failed"
+    assert "died, 2 times" in rows[repr(CRASHING_MASS)]["error"]
+    assert all(r["status"] == "ok" for m, r in rows.items() if m != repr(CRASHING_MASS))

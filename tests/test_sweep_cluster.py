@@ -1,7 +1,8 @@
 """cosim.sweep on a real multi-process Dask cluster on this machine: `dask scheduler` and two
 `dask worker` processes on 127.0.0.1 (free ports, each worker in a directory of its own), a
 study run through --scheduler; then a worker process killed in the middle of a study: its
-nanny replaces it, its case is given to a worker again, and no case is lost or duplicated."""
+nanny replaces it, its batch of cases is given to a worker again, and no case is lost or
+duplicated."""
 import json
 import os
 import signal
@@ -99,19 +100,21 @@ def test_a_killed_worker_is_replaced_and_no_case_is_lost_or_duplicated(scheduler
     table = os.path.join(out, "study", "cases.csv")
     with Client(scheduler) as client:
         before = _workers(client)
-        process = subprocess.Popen(sweep_command(path, "--scheduler", scheduler, "--out", out, "--quiet"),
+        process = subprocess.Popen(sweep_command(path, "--scheduler", scheduler, "--out", out, "--quiet",
+                                                 "--batch", "3"),
                                    cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
             def busy():
                 if process.poll() is not None:
                     raise AssertionError(f"the sweep ended before a worker was killed: {process.stderr.read()}")
-                running = {w: [k for k in keys if str(k).startswith("case-")]
+                running = {w: [k for k in keys if str(k).startswith("cases-")]
                            for w, keys in client.processing().items()}
                 return data_rows(table) >= 2 and any(running.values()) and running
             _wait(busy, 120, "no case running")
             running = busy()
             victim = next(w for w, keys in running.items() if keys)
-            victim_cases = {str(k)[len("case-"):] for k in running[victim]}
+            victim_cases = {c for k in running[victim] for c in str(k)[len("cases-"):].split("-")}
+            assert len(victim_cases) >= 3                   # a batch of several cases
             pid = client.run(os.getpid, workers=[victim])[victim]
             os.kill(pid, signal.SIGKILL)
             _, stderr = process.communicate(timeout=240)

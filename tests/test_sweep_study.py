@@ -128,6 +128,9 @@ def test_grid_study_cases(study_file):
     assert case.task.parameters["vehicle.chassis.Cd"] == 0.29
     assert case.task.parameters["transmission.transmission.lockUpControl.lockUp"] is False
     assert load(path, fmu_dir=FMU_DIR).cases[5].key == study.cases[5].key
+    assert study.batch is None                       # cases per task: chosen as they run
+    batched = study_file('systems = ["at", "cvt"]\nbatch = 5\n[factors]\nsurface = ["dry", "snow"]\n')
+    assert load(batched, fmu_dir=FMU_DIR).batch == 5
 
 
 def test_the_base_scenario_as_a_factor(study_file, tmp_path):
@@ -228,6 +231,8 @@ def test_a_cycle_factor_changes_the_cycle_of_a_cycle_scenario(study_file, tmp_pa
     ('systems = ["at"]\n[factors]\nsurface = "dry"\n', "single value"),
     ('systems = "at"\n[factors]\nsurface = ["dry"]\n', "'systems': must be a non-empty list"),
     ('systems = ["at"]\nstep = 0.03\n[factors]\nsurface = ["dry"]\n', "does not divide the duration"),
+    ('systems = ["at"]\nbatch = 0\n[factors]\nsurface = ["dry"]\n', "'batch': must be a positive number"),
+    ('systems = ["at"]\nbatch = "big"\n[factors]\nsurface = ["dry"]\n', "'batch': .* or \"auto\""),
     ('systems = ["at"]\n[factors]\nsurface = { distribution = "uniform", low = 0, high = 1 }\n',
      "a grid needs levels"),
     ('systems = ["at"]\n[design]\ntype = "latin-hypercube"\nsamples = 4\n[factors]\nsurface = ["dry"]\n',
@@ -262,6 +267,9 @@ def test_cli_refuses_a_bad_study_before_any_case_runs(study_file, tmp_path):
     assert done.stderr.startswith(f"error: {path}: 'factors.vehicle.body.m'")
     assert "Traceback" not in done.stderr
     assert not os.path.exists(out)       # no table, nothing started
+    done = run_sweep(path, "--out", str(out), "--batch", "0")
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "--batch must be a positive number of cases (got 0)" in done.stderr
 
 
 def test_cli_names_an_output_it_cannot_write_and_a_study_it_cannot_find(study_file, tmp_path):

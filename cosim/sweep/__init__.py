@@ -5,9 +5,10 @@
 - study.py reads a study file (base scenario, systems, factors, design) into its cases,
   checking every name and value first;
 - design.py makes the design points (grid, Latin hypercube, table);
-- worker.py is what runs on a Dask worker (the FMU files, given once; one case);
-- runner.py runs the cases on a cluster and appends them to the table (table.py) as they
-  finish; report.py draws the heat map and the Pareto scatter and writes the summary.
+- worker.py is what runs on a Dask worker (the FMU files, given once; a batch of cases);
+- runner.py runs the cases on a cluster, in batches of about a second of work per Dask task,
+  and appends them to the table (table.py) as they finish; report.py draws the heat map and
+  the Pareto scatter and writes the summary.
 """
 # (the plots, cosim.sweep.report, are not imported here: the workers import this package and
 # need no matplotlib)

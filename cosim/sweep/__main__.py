@@ -1,4 +1,4 @@
-"""python -m cosim.sweep STUDY.toml [--scheduler tcp://HOST:8786 | --workers N] [--resume]
+"""python -m cosim.sweep STUDY.toml [--scheduler tcp://HOST:8786 | --workers N] [--resume] [--batch N]
 
 Runs a parameter study (a TOML file or a name in studies/, see cosim/sweep/study.py) on Dask: by
 default on an embedded cluster with one worker process per core, or on the cluster of a
@@ -6,7 +6,8 @@ running Dask scheduler (`dask scheduler`, then `dask worker tcp://HOST:8786` on 
 each with this project installed; the FMU files are sent to the workers).
 
 Results go to results/sweeps/<study>/ (or --out DIR/<study>/): cases.csv (one row per case and
-system, written as the cases finish) and the result set report/ (heatmap.png, pareto.png,
+system, written as the cases finish; a Dask task runs a batch of cases, about 1 s of work,
+unless --batch says how many) and the result set report/ (heatmap.png, pareto.png,
 summary.md).  --resume skips the cases the table already holds.  Ctrl-C stops and keeps what
 finished.
 
@@ -38,6 +39,9 @@ def parse_arguments(argv):
                        help="a running Dask scheduler, e.g. tcp://HOST:8786 (default: a local cluster)")
     where.add_argument("--workers", type=int, metavar="N",
                        help="worker processes of the local cluster (default: one per core)")
+    parser.add_argument("--batch", type=int, metavar="N",
+                        help="cases per Dask task (default: the study's batch, or chosen for about "
+                             "1 s of work per task)")
     parser.add_argument("--resume", action="store_true",
                         help="continue the study's table: run only the cases it lacks")
     parser.add_argument("--out", default=RESULTS_DIR,
@@ -47,6 +51,8 @@ def parse_arguments(argv):
     args = parser.parse_args(argv)
     if args.workers is not None and not 1 <= args.workers <= 1024:
         parser.error(f"--workers must be 1 ... 1024 (got {args.workers})")
+    if args.batch is not None and args.batch < 1:
+        parser.error(f"--batch must be a positive number of cases (got {args.batch})")
     return args
 
 
@@ -61,7 +67,7 @@ def main(argv=None) -> int:
           f"{len(study.cases)} cases", file=sys.stderr)
     try:
         outcome = run_study(study, out=args.out, resume=args.resume, scheduler=args.scheduler,
-                            workers=args.workers, progress=not args.quiet)
+                            workers=args.workers, progress=not args.quiet, batch=args.batch)
     except TableError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

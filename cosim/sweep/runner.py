@@ -3,15 +3,21 @@
 `run_study(study)` opens the table (results/sweeps/<study>/cases.csv), skips the cases it
 already holds when resuming, connects to a cluster (an embedded distributed.LocalCluster with
 one single-threaded worker process per core, or a running scheduler), gives the workers the
-FMU files once (worker.FMUFiles), and submits the cases, keeping a few per worker thread in
-flight so that the scheduler holds little and Ctrl-C has little to cancel.  Each batch of
-finished cases is appended to the table at once.  A case that fails is a row with its error;
-a worker that dies while running a case is replaced (by its nanny) and the scheduler gives the
-case to another worker; a case that kills its worker again is a failed row (KilledWorker).
-Ctrl-C cancels what is in flight and keeps every finished row.
+FMU files once (worker.FMUFiles), and submits the cases in batches, one Dask task per batch
+(worker.run_cases), keeping a few batches per worker thread in flight so that the scheduler
+holds little and Ctrl-C has little to cancel.  A batch's size is chosen (batch_size) so that a
+task holds about TASK_SECONDS of work, as Dask advises for short tasks: its cost per task
+(dispatch, result, the table's write) is then shared by the batch's cases.  The rows of a
+batch are appended to the table when it ends.  A case that fails is a row with its error and
+the other cases of its batch run on; a worker that dies while running a batch is replaced (by
+its nanny) and the scheduler gives the batch to another worker; a batch whose worker dies
+again is run again one case per task, each alone on the cluster (the scheduler blames a death
+on every task the worker held), and a case that kills its worker twice alone is a failed row
+(KilledWorker).  Ctrl-C cancels what is in flight and keeps every finished row.
 """
 from __future__ import annotations
 
+import collections
 import contextlib
 import hashlib
 import logging
@@ -26,10 +32,15 @@ from distributed import Client, KilledWorker, LocalCluster, as_completed
 
 from ..master import ROOT
 from .table import Table, TableError
-from .worker import FMUFiles, code_digest, run_case
+from .worker import FMUFiles, code_digest, run_cases
 
 RESULTS_DIR = os.path.join(ROOT, "results", "sweeps")
-IN_FLIGHT_PER_THREAD = 4
+IN_FLIGHT_PER_THREAD = 4    # batches in flight per worker thread
+TASK_SECONDS = 1.0          # the work of a task the automatic batch size aims at
+# Dask's scheduler costs up to about 1 ms per task, and a task here costs the client and the
+# worker some ms more (its result, the table's write and fsync, the worker's wait for its next
+# task): against a second of work that is under 1 %.  Longer would gain little and keep more
+# work in flight, lost when a worker dies and cancelled by Ctrl-C.
 # The local cluster's settings (a cluster of machines takes them from its environment, e.g.
 # DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False): a case whose worker dies is retried once,
 # dying a second time it is recorded as failed; no statistical profiler in the workers (it
@@ -60,6 +71,7 @@ class Outcome:
     lost: int = 0              # not finished through no fault of the case (scheduler gone)
     interrupted: bool = False
     workers: int = 0
+    tasks: int = 0             # Dask tasks submitted (batches of cases)
     timing: dict = field(default_factory=dict)    # cluster_s, cases_s
     rows: list = field(default_factory=list)      # the table's rows after the run
     dropped_torn_line: bool = False               # the table's last row was cut short: dropped
@@ -166,23 +178,44 @@ def table_path(study, out: str = RESULTS_DIR) -> str:
     return os.path.join(out, study.name, "cases.csv")
 
 
-def _result(future) -> dict:
-    """The row a finished future gives, or None when the case was lost (not its fault)."""
+def batch_size(case_seconds: list, remaining: int, threads: int, target: float = TASK_SECONDS) -> int:
+    """The number of cases of the next task: as many as make `target` seconds of work at the
+    mean wall time of the finished cases (`case_seconds`; one case while none has finished),
+    but no more than leave the `remaining` cases not yet submitted IN_FLIGHT_PER_THREAD tasks
+    per worker thread (`threads`), so that the work stays spread over the workers to the end
+    and the study does not end waiting for one long batch; at least 1."""
+    if not case_seconds:
+        return 1
+    mean = sum(case_seconds) / len(case_seconds)
+    by_time = int(target / mean) if mean > 0 else remaining
+    by_tail = remaining // (IN_FLIGHT_PER_THREAD * max(threads, 1))
+    return max(1, min(by_time, by_tail))
+
+
+def _result(future, alone: bool) -> list:
+    """The rows a finished task gives; None when it was lost (not the fault of its cases); when
+    every worker that ran it died (allowed-failures + 1 times, KilledWorker): for a task that
+    ran alone on the cluster, the row of its one case, failed with that error, else the
+    KilledWorker itself (the scheduler blames a death on every task the worker held, and which
+    case crashed the process, if any, is not known: its cases are run again alone)."""
     try:
         return future.result()
     except KilledWorker as exc:
-        return {"status": "failed", "worker": "", "wall_time_s": None,
-                "error": f"every worker running this case died, {exc.allowed_failures + 1} times "
-                         f"(does the case crash the process?): {exc}"}
+        if not alone:
+            return exc
+        return [{"status": "failed", "worker": "", "wall_time_s": None,
+                 "error": f"every worker running this case died, {exc.allowed_failures + 1} times "
+                          f"(does the case crash the process?): {exc}"}]
     except Exception:
         return None
 
 
 def run_study(study, *, out: str = RESULTS_DIR, resume: bool = False, scheduler: str = None,
-              workers: int = None, client=None, progress: bool = True) -> Outcome:
+              workers: int = None, client=None, progress: bool = True, batch: int = None) -> Outcome:
     """Runs the study's cases that the table lacks; returns the Outcome.  client: an existing
-    distributed.Client to use instead of starting or connecting to one.  Raises TableError
-    (the table is another study's, or in use), ClusterError."""
+    distributed.Client to use instead of starting or connecting to one; batch: cases per Dask
+    task (default: the study's `batch`; None there too: chosen by batch_size).  Raises
+    TableError (the table is another study's, or in use), ClusterError."""
     table = Table(table_path(study, out), study.factor_names(), resume)
     try:
         outcome = Outcome(table=table.path, total=len(study.cases),
@@ -204,28 +237,43 @@ def run_study(study, *, out: str = RESULTS_DIR, resume: bool = False, scheduler:
                 outcome.timing["cluster_s"] = time.perf_counter() - started
                 table.begin()      # (not before: a study that cannot start replaces no table)
                 _execute(active, todo, table, outcome, plugin,
-                         Progress(len(todo), enabled=progress))
+                         Progress(len(todo), enabled=progress), batch or study.batch)
         outcome.rows = table.rows
         return outcome
     finally:
         table.close()
 
 
-def _execute(client, todo, table, outcome, plugin, progress):
+def _execute(client, todo, table, outcome, plugin, progress, batch=None):
     started = time.perf_counter()
-    pending = iter(todo)
+    pending = collections.deque(todo)
+    alone = collections.deque()       # cases of a task whose workers died: run one at a time
+    case_seconds = []                 # wall times of the finished cases, for batch_size
     flight = {}
     futures = as_completed()
 
-    def threads():          # at least one case in flight: with no worker it waits for one
+    def threads():          # at least one batch in flight: with no worker it waits for one
         return max(sum(client.nthreads().values()), 1)
 
     def submit(count):
-        for case in (next(pending, None) for _ in range(count)):
-            if case is None:
+        for _ in range(count):
+            # a case to run by itself on the cluster (a worker's death counts against every task
+            # the worker holds) waits for the others to end, and the others wait for it
+            if alone and flight or any(isolated for _, _, isolated in flight.values()):
                 return
-            future = client.submit(run_case, case.task, plugin, key=f"case-{case.key}")
-            flight[future.key] = (case, future)
+            isolated = bool(alone)
+            if isolated:
+                cases = [alone.popleft()]
+            elif pending:
+                size = batch or batch_size(case_seconds, len(pending), capacity)
+                cases = [pending.popleft() for _ in range(min(size, len(pending)))]
+            else:
+                return
+            # the key names the cases, so that the scheduler's view shows what runs where
+            future = client.submit(run_cases, [case.task for case in cases], plugin,
+                                   key="cases-" + "-".join(case.key for case in cases))
+            flight[future.key] = (cases, future, isolated)
+            outcome.tasks += 1
             futures.add(future)
 
     capacity = threads()
@@ -233,20 +281,26 @@ def _execute(client, todo, table, outcome, plugin, progress):
     submit(IN_FLIGHT_PER_THREAD * capacity)
     checked = time.perf_counter()
     try:
-        for batch in futures.batches():
+        for finished in futures.batches():
             rows = []
-            for future in batch:
-                case, _ = flight.pop(future.key)
-                result = _result(future)
-                if result is None:
-                    outcome.lost += 1
+            for future in finished:
+                cases, _, isolated = flight.pop(future.key)
+                results = _result(future, isolated)
+                if isinstance(results, KilledWorker):
+                    alone.extend(cases)
                     continue
-                row = {"case": case.key, "point": case.point, "system": case.system}
-                row.update(case.factors)
-                row.update(result)
-                rows.append(row)
-                outcome.ok += row["status"] == "ok"
-                outcome.failed += row["status"] != "ok"
+                if results is None:
+                    outcome.lost += len(cases)
+                    continue
+                for case, result in zip(cases, results):
+                    row = {"case": case.key, "point": case.point, "system": case.system}
+                    row.update(case.factors)
+                    row.update(result)
+                    rows.append(row)
+                    outcome.ok += row["status"] == "ok"
+                    outcome.failed += row["status"] != "ok"
+                    if result.get("wall_time_s"):
+                        case_seconds.append(result["wall_time_s"])
             if rows:
                 table.append(rows)
             if time.perf_counter() - checked > 5.0:      # the cluster may grow or shrink
@@ -256,6 +310,6 @@ def _execute(client, todo, table, outcome, plugin, progress):
             progress.show(outcome, outcome.workers)
     except KeyboardInterrupt:
         outcome.interrupted = True
-        client.cancel([future for _, future in flight.values()])
+        client.cancel([future for _, future, _ in flight.values()])
     outcome.timing["cases_s"] = time.perf_counter() - started
     progress.show(outcome, outcome.workers, final=True)

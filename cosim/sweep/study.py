@@ -6,6 +6,7 @@
     systems = ["at", "cvt"]             # systems of cosim/systems.toml; each point runs on each
     step = 0.01                         # macro step [s] (default 0.01)
     order = "gauss-seidel"              # or "jacobi"
+    batch = "auto"                      # cases per Dask task, or "auto" (cosim.sweep.runner.batch_size)
 
     [design]
     type = "grid"                       # grid | latin-hypercube (samples, seed) | table (cases)
@@ -67,7 +68,8 @@ from . import design
 from .design import Distribution, Levels, SpecificationError
 from .worker import Task
 
-TOP_KEYS = ("description", "scenario", "systems", "step", "order", "design", "factors", "plots")
+TOP_KEYS = ("description", "scenario", "systems", "step", "order", "batch", "design", "factors",
+            "plots")
 DESIGN_KEYS = {"grid": {"type"}, "latin-hypercube": {"type", "samples", "seed"},
                "table": {"type", "cases"}}
 PLOT_KEYS = ("heatmap", "difference", "metric", "pareto")
@@ -121,6 +123,7 @@ class Study:
     fmus: dict                   # FMU stem -> path of the file the workers get
     fmu_hashes: dict             # FMU stem -> sha256 of the file
     plots: dict = field(default_factory=dict)
+    batch: int = None            # cases per Dask task (None: chosen as the cases run)
 
     def factor_names(self) -> list:
         return [f.name for f in self.factors]
@@ -283,6 +286,11 @@ def load(path: str, fmu_dir: str = FMU_DIR) -> Study:
     order = data.get("order", "gauss-seidel")
     if order not in ORDERS:
         fail("order", f"must be one of {', '.join(ORDERS)}, not {order!r}")
+    batch = data.get("batch", "auto")
+    if batch == "auto":
+        batch = None
+    elif isinstance(batch, bool) or not isinstance(batch, int) or batch < 1:
+        fail("batch", f"must be a positive number of cases per task or \"auto\", not {batch!r}")
     description = data.get("description", "")
     if not isinstance(description, str):
         fail("description", "must be a string")
@@ -363,7 +371,7 @@ def load(path: str, fmu_dir: str = FMU_DIR) -> Study:
     name = os.path.splitext(os.path.basename(path))[0]
     return Study(name=name, path=path, description=description, systems=list(systems), step=step,
                  order=order, design=kind, factors=factors, points=points, cases=cases,
-                 fmus=fmus, fmu_hashes=fmu_hashes, plots=plots)
+                 fmus=fmus, fmu_hashes=fmu_hashes, plots=plots, batch=batch)
 
 
 def _factor(reader, name, spec, systems, systems_available) -> Factor:

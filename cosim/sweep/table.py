@@ -1,5 +1,6 @@
 """The results table of a study: a CSV file with one row per case and system, written as the
-cases finish, so that a crash, a killed worker or Ctrl-C loses at most the cases in flight.
+cases finish (a batch's rows when the batch ends), so that a crash, a killed worker or Ctrl-C
+loses at most the batches in flight.
 
 Columns: case (the case's hash), point (the design point), system, one per factor, status
 (ok, failed, implausible), the figures of cosim.summary.summarize (in the order it gives

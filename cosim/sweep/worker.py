@@ -1,12 +1,13 @@
-"""What runs on a Dask worker: the FMU files it is given once, and one case at a time.
+"""What runs on a Dask worker: the FMU files it is given once, and batches of cases.
 
 `FMUFiles` is a worker plugin that carries the bytes of the study's FMU files; the scheduler
 keeps it and gives it to every worker that joins, a replacement for a dead one included.
 Its setup unzips each FMU once into the worker's local directory; every case on that worker
 then instantiates the FMUs from there (no shared file system, no unzipping per case).
-`run_case(task, plugin)` runs one case there and returns its row: the figures of
-cosim.summary.summarize (and of cosim.summary.cycle_figures for a drive cycle), the status
-('ok', or 'failed' with the error message), the wall time and the worker's address.
+`run_cases(tasks, plugin)` runs a batch of cases there, one after the other, and returns their
+rows: each case's figures of cosim.summary.summarize (and of cosim.summary.cycle_figures for a
+drive cycle), its status ('ok', or 'failed' with the error message: the other cases of the
+batch still run), its own wall time and the worker's address.
 """
 from __future__ import annotations
 
@@ -157,16 +158,20 @@ def simulate_case(task: Task, fmu_dir: str) -> dict:
     return row
 
 
-def run_case(task: Task, plugin: str) -> dict:
-    """simulate_case on this Dask worker with the FMUs its FMUFiles plugin `plugin` unzipped;
-    the row gets the worker's address."""
+def run_cases(tasks: list, plugin: str) -> list:
+    """simulate_case of each task, in order, on this Dask worker with the FMUs its FMUFiles
+    plugin `plugin` unzipped; returns the rows, each with the worker's address.  One Dask task
+    for several cases, so that the scheduler's cost per task is shared by them."""
     worker = get_worker()
     files = worker.plugins.get(plugin)
-    if files is None or not files.directory:
-        row = {"status": "failed", "wall_time_s": 0.0,
-               "error": f"worker {worker.address} has not got the study's FMU files (plugin "
-                        f"{plugin} missing or its setup failed: see the worker's log)"}
-    else:
-        row = simulate_case(task, files.directory)
-    row["worker"] = worker.address
-    return row
+    rows = []
+    for task in tasks:
+        if files is None or not files.directory:
+            row = {"status": "failed", "wall_time_s": 0.0,
+                   "error": f"worker {worker.address} has not got the study's FMU files (plugin "
+                            f"{plugin} missing or its setup failed: see the worker's log)"}
+        else:
+            row = simulate_case(task, files.directory)
+        row["worker"] = worker.address
+        rows.append(row)
+    return rows
