@@ -86,22 +86,32 @@ ROWS = [("time_to_60_kmh_s", "time to 60 km/h", "s", 2),
         ("shifts", "gear shifts", "", 0)]
 
 
+def _value(value, digits) -> str:
+    return "–" if value is None else f"{value:.{digits}f}"
+
+
+def _figure_rows(summaries: list, rows: list, cell, differenced=lambda key: True) -> list:
+    """The lines of a Markdown table with one column per run of `summaries` and a row per
+    (key, label, unit, digits) of `rows`, each cell cell(summary, key, digits); for two runs a
+    column with their difference 100 (b - a)/a % in the rows whose key is `differenced`."""
+    two = len(summaries) == 2
+    lines = ["| figure | unit | " + " | ".join(s["run"] for s in summaries) + (" | difference |" if two else " |"),
+             "|" + "---|" * (len(summaries) + 2 + two)]
+    for key, label, unit, digits in rows:
+        row = f"| {label} | {unit} | " + " | ".join(cell(s, key, digits) for s in summaries) + " |"
+        if two:
+            a, b = (s.get(key) for s in summaries)
+            if not differenced(key):
+                row += " |"
+            else:
+                row += " – |" if a is None or b is None or a == 0 else f" {100.0 * (b - a) / a:+.1f} % |"
+        lines.append(row)
+    return lines
+
+
 def markdown(summaries: list) -> str:
     """A Markdown table with one column per run (and the CVT/AT difference for two runs)."""
-    names = [s["run"] for s in summaries]
-    header = "| figure | unit | " + " | ".join(names) + (" | difference |" if len(names) == 2 else " |")
-    lines = [header, "|" + "---|" * (len(names) + 2 + (len(names) == 2))]
-
-    def cell(value, digits):
-        return "–" if value is None else f"{value:.{digits}f}"
-    for key, label, unit, digits in ROWS:
-        values = [s[key] for s in summaries]
-        row = f"| {label} | {unit} | " + " | ".join(cell(v, digits) for v in values) + " |"
-        if len(values) == 2:
-            a, b = values
-            diff = "–" if a is None or b is None or a == 0 else f"{100.0 * (b - a) / a:+.1f} %"
-            row += f" {diff} |"
-        lines.append(row)
+    lines = _figure_rows(summaries, ROWS, lambda s, key, digits: _value(s[key], digits))
     if any(s[key] is None for key, *_ in ROWS for s in summaries):
         lines += ["", "– : not reached in the run (the speed controller approaches its target "
                   "from below), or no AT/CVT difference to give."]
@@ -182,21 +192,10 @@ CYCLE_ROWS = [("fuel_kg", "fuel", "kg", 3), ("fuel_L_per_100km", "fuel per dista
 
 def cycle_markdown(summaries: list) -> str:
     """A Markdown table of drive-cycle runs, one column per run (and the difference of two)."""
-    names = [s["run"] for s in summaries]
-    lines = ["| figure | unit | " + " | ".join(names) + (" | difference |" if len(names) == 2 else " |"),
-             "|" + "---|" * (len(names) + 2 + (len(names) == 2))]
-
     def cell(s, key, digits):
-        value = s.get(key)
         if key == "epa_violations":
-            return f"{value} ({s['epa_violations_power_limited']})"
-        return "–" if value is None else f"{value:.{digits}f}"
-    for key, label, unit, digits in CYCLE_ROWS:
-        row = f"| {label} | {unit} | " + " | ".join(cell(s, key, digits) for s in summaries) + " |"
-        if len(summaries) == 2 and key in ("fuel_kg", "fuel_L_per_100km", "co2_g_per_km"):
-            a, b = (s.get(key) for s in summaries)
-            row += f" {100.0 * (b - a) / a:+.1f} % |" if a and b is not None else " – |"
-        elif len(summaries) == 2:
-            row += " |"
-        lines.append(row)
+            return f"{s[key]} ({s['epa_violations_power_limited']})"
+        return _value(s.get(key), digits)
+    lines = _figure_rows(summaries, CYCLE_ROWS, cell,
+                         lambda key: key in ("fuel_kg", "fuel_L_per_100km", "co2_g_per_km"))
     return "\n".join(lines) + "\n"
