@@ -49,13 +49,16 @@ and the key (an unknown factor with the closest names).
 """
 from __future__ import annotations
 
+import collections
 import copy
 import dataclasses
 import difflib
 import hashlib
 import json
 import math
+import operator
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -84,6 +87,14 @@ DERIVED = {"grade_percent": ("field", "grade"), "cycle": ("field", "cycle"),
 # The factors that decide a case's vehicle set (named when it cannot be applied)
 SET_FACTORS = ("vehicle", "payload", "lockup")
 SETTABLE_TYPES = ("Real", "Integer", "Boolean")
+# A grid or Latin hypercube with at most this many combinations of the values of the factors
+# that make a case's scenario and vehicle set (the base scenario, the scenario fields, lock-up)
+# has each of them built and checked at load (at the point where it first occurs), and so
+# every point checked before a case runs; one with more (a distribution over a scenario
+# field, a huge grid of scenario fields) has the points of each factor's extremes checked at
+# load and the others as their cases are made (StudyError then, from the cases).
+EAGER_SCENARIOS = 10_000
+CACHED = 1024           # scenarios and vehicle sets' start values kept once built (the last used)
 
 
 class StudyError(Exception):
@@ -110,6 +121,27 @@ class Case:
     task: Task
 
 
+class _Cache:
+    """At most `size` values by key, the least recently used dropped first."""
+
+    def __init__(self, size: int):
+        self.size, self.values = size, collections.OrderedDict()
+
+    def get(self, key):
+        """The value of key (now the most recently used), or None."""
+        value = self.values.get(key)
+        if value is not None:
+            self.values.move_to_end(key)
+        return value
+
+    def put(self, key, value):
+        """Keeps value under key; returns it."""
+        self.values[key] = value
+        if len(self.values) > self.size:
+            self.values.popitem(last=False)
+        return value
+
+
 @dataclass
 class Study:
     name: str
@@ -120,8 +152,9 @@ class Study:
     order: str
     design: str
     factors: list
-    points: list                 # [{factor: value}]
-    cases: list
+    points: Sequence             # {factor: value} per design point (design.Grid,
+    #                              design.LatinHypercube or, a table's, a list)
+    cases: Sequence              # Case per point and system (Cases: made when asked for)
     fmus: dict                   # FMU stem -> path of the file the workers get
     fmu_hashes: dict             # FMU stem -> sha256 of the file
     plots: dict = field(default_factory=dict)
@@ -188,7 +221,7 @@ class _Reader:
         self.directory = os.path.dirname(os.path.abspath(path))
         self._descriptions = {}
         self._bases = {}
-        self._start_values = {}
+        self._start_values = _Cache(CACHED)
 
     def fail(self, key, why):
         raise StudyError(f"{self.path}: '{key}': {why}")
@@ -219,19 +252,21 @@ class _Reader:
     def start_values(self, key, system, scenario, set_changes, what) -> dict:
         """({'instance.variable': value}, its SHA-256) of the scenario's vehicle set (with
         set_changes) and payload on `system` (cosim.vehicles.scenario_parameters), computed
-        once per set, payload and changes and shared by the cases (not to be changed); `what`
-        names the factors that chose them for an error."""
+        once per set, payload and changes while it is among the CACHED last used, and shared
+        by the cases (not to be changed); `what` names the factors that chose them for an
+        error."""
         signature = (system.name, scenario.vehicle, scenario.payload,
                      design.canonical(set_changes))
-        if signature not in self._start_values:
+        found = self._start_values.get(signature)
+        if found is None:
             try:
                 values = vehicles.scenario_parameters(scenario, system, self.fmu_dir, set_changes)
             except (vehicles.VehicleSetError, MasterError) as exc:
                 self.fail(key, f"with {what} the vehicle set cannot be applied to the system "
                                f"'{system.name}': {exc}")
             text = json.dumps(values, sort_keys=True, default=_jsonable)
-            self._start_values[signature] = values, hashlib.sha256(text.encode()).hexdigest()
-        return self._start_values[signature]
+            found = self._start_values.put(signature, (values, hashlib.sha256(text.encode()).hexdigest()))
+        return found
 
     # ---- FMUs ----
     def variables(self, stem: str) -> dict:
@@ -391,8 +426,10 @@ def load(path: str, fmu_dir: str = FMU_DIR) -> Study:
     if any(f.kind == "base" for f in factors) and "scenario" in data:
         fail("scenario", "is also a factor: give the base scenario in one place")
 
-    cases = _cases(reader, data, factors, points, systems, systems_available, step, order,
-                   fmu_hashes, kind, float(timeout))
+    maker = _Maker(reader, data, factors, systems, systems_available, step, order, fmu_hashes,
+                   kind, float(timeout))
+    _check_points(maker, points, factors, kind)
+    cases = Cases(maker, points)
     plots = _plots(reader, data.get("plots", {}), factors, systems)
     name = os.path.splitext(os.path.basename(path))[0]
     return Study(name=name, path=path, description=description, systems=list(systems), step=step,
@@ -467,22 +504,38 @@ def _check_parameter(reader, key, value, variable):
                          f"'{variable.name}'" + (f" [{variable.unit}]" if getattr(variable, "unit", None) else ""))
 
 
-def _cases(reader, data, factors, points, systems, systems_available, step, order, fmu_hashes, kind,
-           timeout):
-    """The cases of the design points on each system, each scenario built and checked and its
-    FMU start values resolved."""
-    fixed_base = data.get("scenario", "speed-control")
-    scenarios_built = {}
-    seen = {}
-    code = code_digest()
-    cases = []
-    set_names = [f.name for f in factors if f.name in SET_FACTORS or f.kind == "base"]
-    for index, point in enumerate(points):
-        where = f"design.cases[{index}]" if kind == "table" else "factors"
-        base_name, changes, set_changes, parameters = fixed_base, {}, {}, {}
-        for f in factors:
+class _Setup(collections.namedtuple("_Setup", "scenario digest set_changes parameters what culprit")):
+    """What the cases of a design point share: its Scenario and scenario_digest, the changes
+    to its vehicle set, its FMU parameter factors, and for an error of the vehicle set the
+    factors that chose it (`what`) and their key (`culprit`)."""
+
+
+class _Maker:
+    """Makes the cases of a study's design points, and checks a point as it does (every
+    check is per point: its values, its scenario, its vehicle set)."""
+
+    def __init__(self, reader, data, factors, systems, systems_available, step, order, fmu_hashes,
+                 kind, timeout):
+        self.reader, self.factors, self.systems, self.step, self.order = reader, factors, systems, step, order
+        self.systems_available, self.kind, self.timeout = systems_available, kind, timeout
+        self.fixed_base = data.get("scenario", "speed-control")
+        self.base_given = "scenario" in data
+        self.scenarios = _Cache(CACHED)
+        self.code = code_digest()
+        self.set_names = [f.name for f in factors if f.name in SET_FACTORS or f.kind == "base"]
+        self.hashes = {system: {stem: fmu_hashes[stem] for _, stem in systems_available[system].instances}
+                       for system in systems}
+
+    def setup(self, index, point) -> _Setup:
+        """The _Setup of design point `index` ({factor: value}), its values checked and its
+        scenario built and checked (once while among the CACHED last used).  Raises
+        StudyError naming the key."""
+        reader, step = self.reader, self.step
+        where = f"design.cases[{index}]" if self.kind == "table" else "factors"
+        base_name, changes, set_changes, parameters = self.fixed_base, {}, {}, {}
+        for f in self.factors:
             value = point[f.name]
-            if kind == "table":
+            if self.kind == "table":
                 for variable in f.variables:
                     _check_parameter(reader, f"{where}.{f.name}", value, variable)
             if f.kind == "base":
@@ -496,43 +549,125 @@ def _cases(reader, data, factors, points, systems, systems_available, step, orde
                 set_changes = lockup_changes(value)
             else:
                 parameters[f.target] = value
-        base_key = "scenario" if "scenario" in data else f"{where}.{BASE}"
+        base_key = "scenario" if self.base_given else f"{where}.{BASE}"
         raw, base = reader.base(base_key, base_name)
         if "cycle" in changes and "cycle" not in raw:
             reader.fail(f"{where}.cycle", f"the base scenario '{base.name}' drives no cycle: the "
                                           "factor 'cycle' changes the [cycle] of a scenario such "
                                           f"as {', '.join(cycles.available())}")
         signature = json.dumps([base_name, changes], sort_keys=True, default=str)
-        if signature not in scenarios_built:
-            written = {f.target: (f.name, point[f.name]) for f in factors if f.kind == "field"}
-            built = _changed_scenario(reader, where, raw, base, changes, written, step)
-            scenarios_built[signature] = built, scenario_digest(built)
-        scenario, digest = scenarios_built[signature]
-        if scenario.duration / step > MAX_MACRO_STEPS:
-            reader.fail(base_key if "duration" not in changes else f"{where}.duration",
-                        f"{scenario.duration:g} s of {scenario.name} at the step {step:g} s are "
-                        f"{scenario.duration / step:.3g} macro steps; a case takes at most "
-                        f"{MAX_MACRO_STEPS} (every step is kept in memory)")
-        text = design.canonical(point)
-        if text in seen:
-            reader.fail(where, f"design points {seen[text]} and {index} are the same case {point}"
-                        + (" (a latin hypercube over few levels repeats them: use fewer samples "
-                           "or a grid)" if kind == "latin-hypercube" else ""))
-        seen[text] = index
-        what = ", ".join(f"{n} = {point[n]!r}" for n in set_names) or f"the scenario '{base.name}'"
-        culprit = f"{where}.{set_names[0]}" if len(set_names) == 1 else (where if set_names else base_key)
-        for system in systems:
-            hashes = {stem: fmu_hashes[stem] for _, stem in systems_available[system].instances}
-            base, base_digest = reader.start_values(culprit, systems_available[system], scenario,
-                                                    set_changes, what)
-            # the factors over the vehicle set: their values are in `point`, so the set's digest
-            # and the point determine every value the case sets
-            key = case_key(system, point, digest, {"set": base_digest, **parameters}, step, order,
-                           hashes, code)
-            task = Task(system=system, scenario=scenario, parameters=parameters, step=step,
-                        order=order, timeout=timeout, base_parameters=base)
-            cases.append(Case(key=key, point=index, system=system, factors=dict(point), task=task))
-    return cases
+        built = self.scenarios.get(signature)
+        if built is None:
+            written = {f.target: (f.name, point[f.name]) for f in self.factors if f.kind == "field"}
+            scenario = _changed_scenario(reader, where, raw, base, changes, written, step)
+            if scenario.duration / step > MAX_MACRO_STEPS:
+                reader.fail(base_key if "duration" not in changes else f"{where}.duration",
+                            f"{scenario.duration:g} s of {scenario.name} at the step {step:g} s are "
+                            f"{scenario.duration / step:.3g} macro steps; a case takes at most "
+                            f"{MAX_MACRO_STEPS} (every step is kept in memory)")
+            built = self.scenarios.put(signature, (scenario, scenario_digest(scenario)))
+        scenario, digest = built
+        names = self.set_names
+        what = ", ".join(f"{n} = {point[n]!r}" for n in names) or f"the scenario '{base.name}'"
+        culprit = f"{where}.{names[0]}" if len(names) == 1 else (where if names else base_key)
+        return _Setup(scenario, digest, set_changes, parameters, what, culprit)
+
+    def start_values(self, setup: _Setup, system: str) -> tuple:
+        """(start values, their digest) of a point's vehicle set on `system` (Reader.start_values).
+        Raises StudyError: a set that cannot be applied."""
+        return self.reader.start_values(setup.culprit, self.systems_available[system], setup.scenario,
+                                        setup.set_changes, setup.what)
+
+    def case(self, index, point, setup: _Setup, system: str) -> Case:
+        """The Case of design point `index` on `system`."""
+        base, base_digest = self.start_values(setup, system)
+        # the factors over the vehicle set: their values are in `point`, so the set's digest
+        # and the point determine every value the case sets
+        key = case_key(system, point, setup.digest, {"set": base_digest, **setup.parameters}, self.step,
+                       self.order, self.hashes[system], self.code)
+        task = Task(system=system, scenario=setup.scenario, parameters=setup.parameters, step=self.step,
+                    order=self.order, timeout=self.timeout, base_parameters=base)
+        return Case(key=key, point=index, system=system, factors=dict(point), task=task)
+
+
+class Cases(Sequence):
+    """The cases of a study, made when asked for: case i is design point i // len(systems) on
+    the system systems[i % len(systems)] (each point on each system, in the design's order).
+    A slice gives a list.  Raises StudyError for a point whose check was left to its cases
+    (EAGER_SCENARIOS)."""
+
+    def __init__(self, maker: _Maker, points: Sequence):
+        self.maker, self.points, self.systems = maker, points, list(maker.systems)
+        self._last = None          # (index, point, _Setup) of the last point asked for
+
+    def __len__(self) -> int:
+        return len(self.points) * len(self.systems)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(len(self)))]
+        i = operator.index(i)
+        if i < 0:
+            i += len(self)
+        if not 0 <= i < len(self):
+            raise IndexError(f"case {i} of {len(self)}")
+        index, system = divmod(i, len(self.systems))
+        return self.at(index, self.systems[system])
+
+    def at(self, index: int, system: str) -> Case:
+        """The case of design point `index` on `system` (a system of the study)."""
+        if self._last is None or self._last[0] != index:
+            point = self.points[index]
+            self._last = index, point, self.maker.setup(index, point)
+        _, point, setup = self._last
+        return self.maker.case(index, point, setup, system)
+
+    def index(self, point: int, system: str) -> int:
+        """The position in the sequence of the case of design point `point` on `system`."""
+        return point * len(self.systems) + self.systems.index(system)
+
+
+def _check_points(maker, points, factors, kind):
+    """Checks the design's points before any case is made, as each case would be: every point
+    of a table, in order, with its duplicate; a grid's or a Latin hypercube's at the first
+    point of each combination of the values of the factors that make a scenario and a vehicle
+    set (no others differ in what is checked; their parameter factors' levels are checked
+    against the FMUs by _factor), or, when those are more than EAGER_SCENARIOS, at the points
+    of each factor's extremes (the others as their cases are made), and for duplicates (none
+    in a grid: its levels are distinct).  Raises StudyError at the first point that fails."""
+    if kind == "table":
+        seen = {}
+        for index, point in enumerate(points):
+            setup = maker.setup(index, point)
+            _check_duplicate(maker, points, kind, seen.get(design.canonical(point)), index)
+            seen[design.canonical(point)] = index
+            for system in maker.systems:
+                maker.start_values(setup, system)
+        return
+    making = [f.name for f in factors if f.kind in ("base", "field", "set")]
+    indices = points.first_points(making, EAGER_SCENARIOS)
+    if indices is None:
+        indices = points.probe_points(making, EAGER_SCENARIOS)
+    duplicate = points.first_duplicate()
+    for index in indices:
+        if duplicate and duplicate[1] < index:
+            break
+        setup = maker.setup(index, points[index])
+        for system in maker.systems:
+            maker.start_values(setup, system)
+    if duplicate:
+        _check_duplicate(maker, points, kind, *duplicate)
+
+
+def _check_duplicate(maker, points, kind, first, index):
+    """Raises StudyError when design point `index` repeats the point `first` (None: it does
+    not)."""
+    if first is None:
+        return
+    where = f"design.cases[{index}]" if kind == "table" else "factors"
+    maker.reader.fail(where, f"design points {first} and {index} are the same case {points[index]}"
+                      + (" (a latin hypercube over few levels repeats them: use fewer samples "
+                         "or a grid)" if kind == "latin-hypercube" else ""))
 
 
 def _converted(reader, key, name, value):
