@@ -76,6 +76,9 @@ def main(argv=None, prog="python -m cosim.sweep") -> int:
     except ClusterError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
+    except StudyError as exc:    # a point checked as its cases are made (study.EAGER_SCENARIOS)
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("interrupted while starting: no case ran", file=sys.stderr)
         return 130

@@ -20,6 +20,7 @@ from __future__ import annotations
 import collections
 import contextlib
 import hashlib
+import itertools
 import logging
 import os
 import signal
@@ -275,30 +276,61 @@ def run_study(study, *, out: str = RESULTS_DIR, resume: bool = False, scheduler:
     try:
         outcome = Outcome(table=table.path, total=len(study.cases),
                           dropped_torn_line=table.dropped_torn_line)
-        planned = {case.key for case in study.cases}
-        foreign = table.keys() - planned
-        if foreign:
-            raise TableError(f"{table.path}: {len(foreign)} rows are not cases of this study (the "
-                             "study file, a base scenario, an FMU or the code changed since): run "
-                             "without --resume to start afresh")
-        done = table.keys()
-        todo = [case for case in study.cases if case.key not in done]
-        outcome.skipped = len(study.cases) - len(todo)
-        if todo:
+        outcome.skipped, todo = pending_cases(study, table)
+        remaining = len(study.cases) - outcome.skipped
+        if remaining:
             started = time.perf_counter()
             context = contextlib.nullcontext(client) if client else dask_client(scheduler, workers)
             with context as active:
                 plugin = install_fmus(active, study)
                 outcome.timing["cluster_s"] = time.perf_counter() - started
                 table.begin()      # (not before: a study that cannot start replaces no table)
-                _execute(active, todo, table, outcome, plugin,
-                         Progress(len(todo), enabled=progress), batch or study.batch)
+                _execute(active, todo, remaining, table, outcome, plugin,
+                         Progress(remaining, enabled=progress), batch or study.batch)
                 if outcome.hung_workers and scheduler:    # a local cluster ends with the study
                     _restart(active, outcome.hung_workers)
         outcome.rows = table.rows
         return outcome
     finally:
         table.close()
+
+
+def pending_cases(study, table) -> tuple:
+    """(skipped, cases): how many of the study's cases the table holds, and an iterator over the
+    others in the study's order, each made as it is taken (study.cases is a sequence that makes
+    them).  A row is a case of the study when its key is that of the case of its point and
+    system (one case made per row); a row that is not is looked for among the keys of every
+    case (all made once, as a table of the study with other point numbers needs).  Raises
+    TableError: rows that are no case of the study."""
+    cases = study.cases
+    done = bytearray(len(cases))     # 1 where the case of that position is in the table
+    others = set()
+    for row in table.rows:
+        point, system = row.get("point"), row.get("system")
+        if (isinstance(point, int) and not isinstance(point, bool) and 0 <= point < len(study.points)
+                and system in study.systems and cases.at(point, system).key == row["case"]):
+            done[cases.index(point, system)] = 1
+        else:
+            others.add(row["case"])
+    if others:
+        planned = {case.key for case in cases}
+        foreign = others - planned
+        if foreign:
+            raise TableError(f"{table.path}: {len(foreign)} rows are not cases of this study (the "
+                             "study file, a base scenario, an FMU or the code changed since): run "
+                             "without --resume to start afresh")
+    skipped = sum(done)
+
+    def todo():
+        for i in range(len(cases)):
+            if not done[i]:
+                case = cases[i]
+                if case.key not in others:
+                    yield case
+
+    if others:       # a row's key under another point: its case is skipped where it is
+        skipped += sum(1 for i in range(len(cases)) if not done[i] and cases[i].key in others)
+    return skipped, todo()
 
 
 def _restart(client, workers):
@@ -311,9 +343,12 @@ def _restart(client, workers):
               f"case left busy: {exc}", file=sys.stderr)
 
 
-def _execute(client, todo, table, outcome, plugin, progress, batch=None):
+def _execute(client, todo, remaining, table, outcome, plugin, progress, batch=None):
+    """Runs the cases of the iterator `todo` (`remaining` of them), taking them from it as
+    batches are submitted, so that no more are made than are in flight."""
     started = time.perf_counter()
-    pending = collections.deque(todo)
+    pending = iter(todo)
+    left = [remaining]                # cases not yet taken from `pending`
     alone = collections.deque()       # cases of a task whose workers died: run one at a time
     case_seconds = []                 # wall times of the finished cases, for batch_size
     flight = {}
@@ -331,9 +366,12 @@ def _execute(client, todo, table, outcome, plugin, progress, batch=None):
             isolated = bool(alone)
             if isolated:
                 cases = [alone.popleft()]
-            elif pending:
-                size = batch or batch_size(case_seconds, len(pending), capacity)
-                cases = [pending.popleft() for _ in range(min(size, len(pending)))]
+            elif left[0]:
+                size = min(batch or batch_size(case_seconds, left[0], capacity), left[0])
+                cases = list(itertools.islice(pending, size))
+                left[0] -= size
+                if len(cases) < size:
+                    raise RuntimeError(f"the study gave {size - len(cases)} cases fewer than it counted")
             else:
                 return
             # the key names the cases, so that the scheduler's view shows what runs where
