@@ -9,7 +9,8 @@ whole-vehicle FMU, in Co-Simulation at 10 ms and in Model Exchange with CVode; t
 co-simulation figures (benchmarks/cosim.py); the coupling error with the inputs held and
 with linear extrapolation (benchmarks/extrapolation.py); a long run's output (benchmarks/output.py); the
 integrators side by side on closed forms and on the CVT (benchmarks/integrators.py); and the
-parameter sweep on 1 and 2 Dask workers (benchmarks/sweep.py).
+parameter sweep on 1 and 2 Dask workers (benchmarks/sweep.py); and the load time and peak memory
+of a study of a million design points (benchmarks/sweep_load.py).
 """
 from __future__ import annotations
 
@@ -82,13 +83,14 @@ def main() -> int:
                 continue
             evaluation = "no states" if ns != ns else f"{ns / 1000:.3f}"
             print(f"{stem:<12} {build:9.2f} {evaluation:>17} {us:18.2f}")
-    from benchmarks import cosim, extrapolation, integrators, output, sweep, vehicle
+    from benchmarks import cosim, extrapolation, integrators, output, sweep, sweep_load, vehicle
     vehicle.main()
     cosim.main()
     extrapolation.main()
     output.main()
     integrators.main()
     sweep.main()
+    sweep_load.main()
     return 0
 
 
