@@ -309,7 +309,8 @@ class LatinHypercube(Design):
         spec, u = self.specs[name], self.u[name]
         if isinstance(spec, Levels):
             count = len(spec.values)
-            return np.minimum((u * count).astype(np.int64), count - 1)   # Levels.at's index
+            index = (u * count).astype(np.int64)     # Levels.at's index: int() of u * count, ...
+            return np.minimum(index, count - 1, out=index)     # ... at most the last
         return spec.at_array(u).view(np.int64)
 
     def first_points(self, names, limit: int):
@@ -322,7 +323,8 @@ class LatinHypercube(Design):
                           else self._length for n in chosen)
         if min(bound, self._length) > limit:
             return None
-        first, _ = _groups([self.codes(n) for n in chosen])
+        order, new = _groups([self.codes(n) for n in chosen])
+        first = order[new]          # the first point of each combination
         return None if len(first) > limit else sorted(first.tolist())
 
     def probe_points(self, names, limit: int) -> list:
@@ -345,32 +347,28 @@ class LatinHypercube(Design):
     def first_duplicate(self):
         """(i, j), i < j, of the first point j (in order) equal to an earlier point i; None when
         the points are distinct."""
-        first, group = _groups([self.codes(n) for n in self.names])
-        repeated = np.flatnonzero(first[group] != np.arange(self._length))
-        if not len(repeated):
+        order, new = _groups([self.codes(n) for n in self.names])
+        repeats = np.flatnonzero(~new)        # places (in `order`) of points equal to an earlier one
+        if not len(repeats):
             return None
-        j = int(repeated[0])
-        return int(first[group[j]]), j
+        place = int(repeats[np.argmin(order[repeats])])      # of the first such point
+        starts = np.flatnonzero(new[:place + 1])
+        return int(order[starts[-1]]), int(order[place])
 
 
 def _groups(columns: list) -> tuple:
-    """(first, group) of the rows of equal-length int64 columns: first[g] is the index of the
-    first row of group g (equal rows one group), group[k] the group of row k."""
+    """(order, new) of the rows of equal-length int64 columns (consumed): `order` the row
+    indices sorted by row, equal rows in their order; new[p] True where order[p] is the first
+    row of its values (a row unlike the one before it in that order)."""
     n = len(columns[0])
     order = np.lexsort(columns[::-1])          # stable: equal rows in their order
-    new = np.ones(n, dtype=bool)
-    if n > 1:
-        same = np.ones(n - 1, dtype=bool)
-        for column in columns:
-            ordered = column[order]
-            same &= ordered[1:] == ordered[:-1]
-            del ordered
-        new[1:] = ~same
-        del same
-    first = order[new]
-    group = np.empty(n, dtype=np.int64)
-    group[order] = np.cumsum(new) - 1
-    return first, group
+    new = np.zeros(n, dtype=bool)
+    new[:1] = True
+    while columns:
+        ordered = columns.pop()[order]
+        new[1:] |= ordered[1:] != ordered[:-1]
+        del ordered
+    return order, new
 
 
 def grid(factors: dict) -> Grid:
