@@ -300,3 +300,20 @@ def test_a_million_point_study_resumes_taking_its_cases_one_by_one(study_file, t
     finally:
         table.close()
     assert math.isclose(loaded.points[999_999]["vehicle.chassis.Cd"], 0.6)
+
+
+def test_start_values_are_the_vehicle_sets_with_the_payload_put_over(study_file):
+    """The set's values are resolved once per set and lock-up and the payload put over them:
+    each case's start values are cosim.vehicles.scenario_parameters of its scenario, entry for
+    entry and in its order (the hmmwv set has a payload of its own, replaced in place)."""
+    from cosim import vehicles
+    from cosim.cycle_table import lockup_changes
+    from cosim.system import load_systems
+    loaded = load(study_file('systems = ["at", "cvt"]\n[factors]\nvehicle = ["paper", "hmmwv"]\n'
+                             'payload = [0.0, 250.0, 1000.0]\nlockup = [false, true]\n'), fmu_dir=FMU_DIR)
+    systems = load_systems()
+    assert len(loaded.cases) == 24
+    for case in loaded.cases:
+        expected = vehicles.scenario_parameters(case.task.scenario, systems[case.system], FMU_DIR,
+                                                lockup_changes(case.factors["lockup"]))
+        assert list(case.task.base_parameters.items()) == list(expected.items())

@@ -222,6 +222,7 @@ class _Reader:
         self._descriptions = {}
         self._bases = {}
         self._start_values = _Cache(CACHED)
+        self._set_values = _Cache(CACHED)      # the same without the payload
 
     def fail(self, key, why):
         raise StudyError(f"{self.path}: '{key}': {why}")
@@ -254,13 +255,25 @@ class _Reader:
         set_changes) and payload on `system` (cosim.vehicles.scenario_parameters), computed
         once per set, payload and changes while it is among the CACHED last used, and shared
         by the cases (not to be changed); `what` names the factors that chose them for an
-        error."""
+        error.  The set's values (which read the FMUs' model descriptions: 0.1-0.2 s) are
+        resolved once per set and changes, and the payload put over them, as
+        scenario_parameters does: a payload of a million levels reads the FMUs once."""
         signature = (system.name, scenario.vehicle, scenario.payload,
                      design.canonical(set_changes))
         found = self._start_values.get(signature)
         if found is None:
+            set_signature = signature[:2] + signature[3:]
             try:
-                values = vehicles.scenario_parameters(scenario, system, self.fmu_dir, set_changes)
+                values = self._set_values.get(set_signature)
+                if values is None:
+                    values = self._set_values.put(set_signature, vehicles.scenario_parameters(
+                        dataclasses.replace(scenario, payload=None), system, self.fmu_dir, set_changes))
+                if scenario.payload is not None:    # as vehicles.scenario_parameters puts it
+                    if "chassis" not in system.sets:
+                        raise vehicles.VehicleSetError(
+                            f"{scenario.path}: 'payload': the system {system.name} says of no "
+                            "chassis where it goes (its 'sets')")
+                    values = {**values, f"{system.sets['chassis']}.payload": scenario.payload}
             except (vehicles.VehicleSetError, MasterError) as exc:
                 self.fail(key, f"with {what} the vehicle set cannot be applied to the system "
                                f"'{system.name}': {exc}")
