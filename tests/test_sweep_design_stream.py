@@ -317,3 +317,21 @@ def test_start_values_are_the_vehicle_sets_with_the_payload_put_over(study_file)
         expected = vehicles.scenario_parameters(case.task.scenario, systems[case.system], FMU_DIR,
                                                 lockup_changes(case.factors["lockup"]))
         assert list(case.task.base_parameters.items()) == list(expected.items())
+
+
+@pytest.mark.slow     # an end-to-end run (a local cluster)
+def test_a_point_that_fails_as_its_case_is_made_stops_the_study_with_exit_2(tmp_path, monkeypatch, capsys):
+    """The study of test_a_combination_... with its fourth point left to its case: the CLI
+    stops with the point's error and exit status 2, the table holds no row of that point."""
+    from cosim.sweep.__main__ import main
+    write_cycle_scenario(str(tmp_path), duration=20.0)
+    path = write_study(str(tmp_path), 'systems = ["at"]\n[factors]\ncycle = ["udds", "hwfet"]\n'
+                                      'duration = [10.0, 1000.0]\n', scenario="udds-short.toml")
+    monkeypatch.setattr(study, "EAGER_SCENARIOS", 3)
+    out = tmp_path / "results"
+    assert main([path, "--out", str(out), "--workers", "1", "--quiet", "--batch", "1"]) == 2
+    error = capsys.readouterr().err
+    assert "error: " + path + ": 'factors': with cycle = 'hwfet', duration = 1000.0" in error
+    assert "Traceback" not in error
+    with open(out / "study" / "cases.csv") as f:
+        assert all(",3,at," not in line for line in f)

@@ -406,11 +406,12 @@ def _execute(client, todo, remaining, table, outcome, plugin, progress, batch=No
     done, lock = threading.Event(), threading.Lock()   # lock: flight, while a batch is handled
     capacity = threads()
     outcome.workers = len(client.nthreads())
-    submit(IN_FLIGHT_PER_THREAD * capacity)
     checked = time.perf_counter()
     monitor = threading.Thread(target=watch, name="sweep-stall-monitor", daemon=True)
     monitor.start()
     try:
+        with lock:
+            submit(IN_FLIGHT_PER_THREAD * capacity)
         for finished in futures.batches():
             with lock:
                 rows = []
@@ -445,6 +446,9 @@ def _execute(client, todo, remaining, table, outcome, plugin, progress, batch=No
     except KeyboardInterrupt:
         outcome.interrupted = True
         client.cancel([future for _, future, _ in flight.values()])
+    except BaseException:      # e.g. a point checked as its case is made (StudyError): the
+        client.cancel([future for _, future, _ in flight.values()])   # finished rows are kept
+        raise
     finally:
         done.set()
     if stalled.is_set():
