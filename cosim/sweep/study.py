@@ -45,7 +45,11 @@ run's: the scenario's vehicle set with the lock-up changes and its payload
 hash covers those values, so a changed vehicle set is a different case.
 
 `load(path)` returns a Study with its cases; every problem raises StudyError naming the file
-and the key (an unknown factor with the closest names).
+and the key (an unknown factor with the closest names).  The points and the cases are
+sequences made when asked for (design.Grid, design.LatinHypercube, Cases), so that a study of
+a million points loads in seconds: the checks are made once per combination of the values of
+the factors that make a scenario and a vehicle set, at load up to EAGER_SCENARIOS of them
+(every point checked before a case runs), beyond that partly as the cases are made.
 """
 from __future__ import annotations
 
@@ -320,10 +324,12 @@ def closest(name: str, candidates: dict, n: int = 5) -> list:
 
 
 def load(path: str, fmu_dir: str = FMU_DIR) -> Study:
-    """The study of a TOML file (or of a name shipped in studies/), with every case it runs.
-    Raises StudyError: a file that is missing or not TOML, an unknown key or factor (with the
-    closest names), a bad value, a scenario a factor makes invalid, a vehicle set that cannot
-    be applied, a duplicate point, a missing FMU."""
+    """The study of a TOML file (or of a name shipped in studies/), with every case it runs
+    (study.cases, a Cases sequence: each made when asked for).  Raises StudyError: a file
+    that is missing or not TOML, an unknown key or factor (with the closest names), a bad
+    value, a scenario a factor makes invalid, a vehicle set that cannot be applied, a
+    duplicate point, a missing FMU (for a study of more than EAGER_SCENARIOS scenarios, the
+    points not checked at load raise it from study.cases)."""
     path, data = tomlfiles.read(path, STUDY_DIR, "study", StudyError)
     reader = _Reader(path, fmu_dir)
     fail = reader.fail
