@@ -309,7 +309,7 @@ def pending_cases(study, table) -> tuple:
         point, system = row.get("point"), row.get("system")
         if (isinstance(point, int) and not isinstance(point, bool) and 0 <= point < len(study.points)
                 and system in study.systems and cases.at(point, system).key == row["case"]):
-            done[cases.index(point, system)] = 1
+            done[cases.position(point, system)] = 1
         else:
             others.add(row["case"])
     if others:

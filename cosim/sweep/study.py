@@ -641,7 +641,7 @@ class Cases(Sequence):
         _, point, setup = self._last
         return self.maker.case(index, point, setup, system)
 
-    def index(self, point: int, system: str) -> int:
+    def position(self, point: int, system: str) -> int:
         """The position in the sequence of the case of design point `point` on `system`."""
         return point * len(self.systems) + self.systems.index(system)
 
