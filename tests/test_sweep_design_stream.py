@@ -335,3 +335,38 @@ def test_a_point_that_fails_as_its_case_is_made_stops_the_study_with_exit_2(tmp_
     assert "Traceback" not in error
     with open(out / "study" / "cases.csv") as f:
         assert all(",3,at," not in line for line in f)
+
+
+@pytest.mark.slow     # an end-to-end run (a local cluster)
+def test_the_runner_makes_a_case_only_when_it_submits_it(study_file, tmp_path):
+    """30 cases on one local worker, one case a task: when each case is made, the table holds
+    all but at most IN_FLIGHT_PER_THREAD of the cases made before it (those in flight): the
+    cases are taken from the sequence as they are submitted, not all at the start."""
+    import dataclasses
+    from collections.abc import Sequence
+
+    from sweep_helpers import data_rows
+
+    from cosim.sweep import runner, table_path
+    loaded = load(study_file('systems = ["at"]\n[factors]\n'
+                             '"vehicle.chassis.m" = { start = 2000.0, stop = 2290.0, step = 10.0 }\n'), fmu_dir=FMU_DIR)
+    out = tmp_path / "results"
+    path = table_path(loaded, str(out))
+
+    class Counting(Sequence):
+        def __init__(self, cases):
+            self.cases, self.ahead = cases, []
+
+        def __len__(self):
+            return len(self.cases)
+
+        def __getitem__(self, i):
+            self.ahead.append(len(self.ahead) - data_rows(path))     # made before it, not in the table
+            return self.cases[i]
+
+    counting = Counting(loaded.cases)
+    outcome = run_study(dataclasses.replace(loaded, cases=counting), out=str(out), workers=1, progress=False,
+                        batch=1)
+    assert (outcome.ok, outcome.total, outcome.tasks) == (30, 30, 30)
+    assert len(counting.ahead) == 30
+    assert max(counting.ahead) <= runner.IN_FLIGHT_PER_THREAD
