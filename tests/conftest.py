@@ -210,3 +210,23 @@ def study_file(tmp_path):
     def write(body):
         return write_study(str(tmp_path), body)
     return write
+
+
+# The check tier (`make check`: every test not marked slow) is what a developer runs after each
+# change, so it must stay short: a test outside the slow tier that takes longer than this is
+# named at the end of the run, to be marked slow or made cheaper.  A note, not a failure:
+# durations depend on the machine's load.
+CHECK_TIER_LIMIT_S = 1.0
+_LONG_CHECK_TESTS = []
+
+
+def pytest_runtest_logreport(report):
+    if report.when == "call" and report.duration > CHECK_TIER_LIMIT_S and "slow" not in report.keywords:
+        _LONG_CHECK_TESTS.append((report.duration, report.nodeid))
+
+
+def pytest_terminal_summary(terminalreporter):
+    if _LONG_CHECK_TESTS:
+        terminalreporter.section(f"tests outside the slow tier that took over {CHECK_TIER_LIMIT_S:g} s")
+        for duration, nodeid in sorted(_LONG_CHECK_TESTS, reverse=True):
+            terminalreporter.write_line(f"{duration:6.2f} s  {nodeid}")

@@ -65,9 +65,9 @@ def run(system, scenario, loop, **options):
     return result
 
 
-# The fast tier (make check) compares the ramps (PID with its derivative, brake channel, grade,
-# surface) on every system and the hill (cycle driver, grade profile) on one.
-FAST = {(system, "ramps") for system in PROJECT_SYSTEMS} | {("cvt", "udds-hill")}
+# The check tier compares the ramps (PID with its derivative, brake channel, grade, surface) on
+# every system; the hill (cycle driver, grade profile: 9 s a case) is in the slow tier.
+FAST = {(system, "ramps") for system in PROJECT_SYSTEMS}
 
 
 @needs_loop

@@ -350,6 +350,7 @@ def test_subscript_out_of_range_in_a_branch_not_taken(corpus_fmu, interface):
         assert np.max(np.abs(r[f"T[{i}]"] - exact)) < STATE_ERROR, i
 
 
+@pytest.mark.slow
 def test_rumocas_expansion_of_the_loop_is_wrong_and_replaced():
     """The check is needed: rumoca's own flat equations of DecayChain are wrong (der(x[3]) =
     0.0); the exporter's equations are the loop body's."""

@@ -184,6 +184,7 @@ def shaft_exact(t, y0=SHAFT_START, scan=2e-4, **parameters):
         s = 0 if s else int(math.copysign(1, y[1] - y[0]))
 
 
+@pytest.mark.slow
 def test_shaft_closed_form_is_a_solution():
     """The closed form against ShaftBacklash's equations, by central differences, and continuous
     where the phases join; the lash closes several times (else the test models would test
@@ -264,7 +265,10 @@ ADAPTIVE_CASES = [(name, method) for name in ("Smooth", "Backlash", "BacklashKin
                   if (name, method) != ("BacklashKink", METHOD["Rodas4"].number)]
 
 
-@pytest.mark.parametrize("name, method", ADAPTIVE_CASES)
+# The shaft models take a second or more per case: the slow tier; the point masses stay in the check tier.
+@pytest.mark.parametrize("name, method", [
+    pytest.param(name, method, marks=pytest.mark.slow) if name.startswith("Shaft") else (name, method)
+    for name, method in ADAPTIVE_CASES])
 def test_error_falls_with_the_tolerance_as_the_order_says(corpus_fmu, name, method):
     fmu = corpus_fmu(f"ConvergenceTests.{name}")
     errors = cs_errors(fmu, name, method, tolerances=TOLERANCES)
@@ -284,6 +288,7 @@ def test_error_falls_with_the_tolerance_as_the_order_says(corpus_fmu, name, meth
 KINK_OVER_EVENTS = 1.5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", sorted(TOLERANCE_SLOPE))
 def test_error_without_events_is_that_with_events(corpus_fmu, method):
     with_events = cs_errors(corpus_fmu("ConvergenceTests.ShaftBacklash"), "ShaftBacklash",
@@ -353,6 +358,7 @@ def test_model_exchange_with_cvode_converges(corpus_fmu, name):
     assert all(s >= CVODE_SLOPE for s in slopes(errors, 100)), errors
 
 
+@pytest.mark.slow
 def test_rodas4_is_more_accurate_than_rosenbrock23_at_every_tolerance(corpus_fmu):
     """The point of the higher order: at the same tolerance Rodas4's error is well below
     Rosenbrock23's (measured 20 to 1100 times) on the smooth model and on the events."""
@@ -369,6 +375,7 @@ def test_rodas4_is_more_accurate_than_rosenbrock23_at_every_tolerance(corpus_fmu
 # communication step's end against the closed form started from its beginning (the FMU's x and
 # v there) must be within the error test's scale rtol * max(|x|, |v|) + atol.  Measured at most
 # 0.28 of it (Rosenbrock23 at 1e-8), 1e-3 and less for the others.
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["Backlash", "BacklashKink"])
 @pytest.mark.parametrize("method", sorted(TOLERANCE_SLOPE))
 def test_error_of_each_short_communication_step_is_within_the_tolerance(corpus_fmu, name, method):

@@ -51,6 +51,7 @@ def exact_split(t):
     return x[0], x[2]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("order", ["gauss-seidel", "jacobi"])
 def test_split_mass_spring_converges_at_first_order(split_fmus, order):
     errors = []
@@ -129,6 +130,7 @@ def test_anti_windup_leaves_saturation_as_soon_as_the_error_changes_sign():
     assert pid.update(-1.0) < 100.0
 
 
+@pytest.mark.slow
 def test_integral_action_removes_the_steady_state_error_under_load():
     pid = PID(25.0, 0.5, 0.0, 0.01)
     v = 0.0
@@ -183,6 +185,7 @@ SHORT = ("description = 'short speed-control test'\nduration = 12.0\n"
          "[speed]\ntime = [0.0, 8.0]\nkmh = [70.0, 50.0]\n")
 
 
+@pytest.mark.slow
 @needs_fmus
 @pytest.mark.parametrize("transmission", ["at", "cvt"])
 def test_short_run_writes_results_that_hold_what_the_summary_says(tmp_path, transmission):
@@ -237,6 +240,7 @@ def test_monolithic_reference_agrees_with_cosimulation(tmp_path):
     assert np.max(np.abs(cosim[:, v] - mono[:, v])) * 3.6 < 0.5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args,message", [
     (["--transmission", "manual"], "invalid choice"),
     (["--transmission", "at", "--step", "-0.01"], "--step must be a positive"),
@@ -251,6 +255,7 @@ def test_bad_arguments_are_rejected(args, message):
     assert result.returncode == 2 and message in result.stderr
 
 
+@pytest.mark.slow
 def test_missing_fmus_end_with_a_clear_message_and_no_results(tmp_path):
     result = run_cli("--transmission", "cvt", "--fmu-dir", str(tmp_path / "none"),
                      "--out", str(tmp_path / "out"))
@@ -259,6 +264,7 @@ def test_missing_fmus_end_with_a_clear_message_and_no_results(tmp_path):
     assert not (tmp_path / "out").exists() or not list((tmp_path / "out").iterdir())
 
 
+@pytest.mark.slow
 @needs_fmus
 @pytest.mark.parametrize("transmission", ["at", "cvt"])
 def test_jacobi_master_reproduces_libcosim(transmission):

@@ -81,6 +81,7 @@ def wait_for_new_file(out, name, since, process, timeout=120.0):
 
 # ---- item 12: non-finite numbers in a scenario ----
 
+@pytest.mark.slow
 @pytest.mark.parametrize("text,key", [
     ("duration = nan\n[speed]\ntime = [0]\nkmh = [50]\n", "'duration'"),
     ("duration = 10\ngrade = nan\n[speed]\ntime = [0]\nkmh = [50]\n", "'grade'"),
@@ -104,6 +105,7 @@ def test_a_non_finite_number_in_a_scenario_is_rejected_naming_file_and_key(tmp_p
 
 # ---- item 13: result sets whole or not at all ----
 
+@pytest.mark.slow
 @needs_fmus
 def test_a_run_that_fails_while_writing_leaves_the_previous_set(tmp_path, monkeypatch, capsys):
     from cosim import plots, run
@@ -219,6 +221,7 @@ def test_publish_replaces_a_set_whole_and_nothing_else(tmp_path, monkeypatch, ex
 
 # ---- item 14: no tracebacks ----
 
+@pytest.mark.slow
 @pytest.mark.parametrize("content,said", [
     (b"duration = inf\n[speed]\ntime = [0]\nkmh = [50]\n", "'duration': must be a finite number"),
     (b"duration = 1e400\n[speed]\ntime = [0]\nkmh = [50]\n", "'duration': must be a finite number"),
@@ -238,12 +241,14 @@ def test_a_bad_scenario_file_is_an_error_line(tmp_path, content, said):
     assert_error_line(result, 2, str(path), said)
 
 
+@pytest.mark.slow
 def test_a_step_too_small_for_memory_is_an_error_line(tmp_path):
     result = run_cli("--transmission", "at", "--step", "1e-300", "--out", str(tmp_path))
     assert_error_line(result, 2,
                       "--step 1e-300 s makes 1.5e+302 macro steps", "at most 1000000")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("where", ["a file", "read-only"])
 def test_an_output_that_cannot_be_written_is_found_before_the_run(tmp_path, where):
     """With no FMUs to load, a run that started would end in 'run make fmus' (exit 1); the
@@ -285,12 +290,14 @@ def test_interrupting_a_run_is_one_error_line_and_exit_130(tmp_path):
 
 # ---- item 15: a macro step the coupling cannot take; the physical checks of every run ----
 
+@pytest.mark.slow
 def test_a_macro_step_above_the_limit_is_refused(tmp_path):
     result = run_cli("--transmission", "at", "--step", "10", "--out", str(tmp_path))
     assert_error_line(result, 2,
                       "--step 10 s is above 0.2 s, the largest macro step the coupling takes")
 
 
+@pytest.mark.slow
 @needs_fmus
 def test_an_implausible_result_is_flagged_and_not_written(tmp_path):
     """At a 10 s macro step the vehicle reaches 257 km/h, above the speed at which drag alone
@@ -315,6 +322,7 @@ def test_a_run_reports_its_physical_checks(tmp_path):
     assert "| passed | yes |" in (tmp_path / "short-cvt" / "short-cvt.md").read_text()
 
 
+@pytest.mark.slow
 @needs_fmus
 def test_the_energy_residual_of_the_coupling_is_first_order_in_the_step():
     """Inputs held over the macro step: the energy the coupling creates halves with the step."""
@@ -330,6 +338,7 @@ def test_the_energy_residual_of_the_coupling_is_first_order_in_the_step():
     assert np.all((ratios > 1.8) & (ratios < 2.2)), residuals
 
 
+@pytest.mark.slow
 def test_the_vehicle_checks_against_a_closed_form_run():
     """A body driven at constant power P against drag alone, m v dv/dt = P - c v^3: its energy
     is the engine's work (a share of 1, no excess), it stays below (P/c)^(1/3); the same run
@@ -370,6 +379,7 @@ def python_without_packages():
     return [os.path.realpath(sys.executable), "-I", "-S"]
 
 
+@pytest.mark.slow
 def test_run_py_under_a_python_without_numpy_runs_again_under_the_venv():
     result = subprocess.run(python_without_packages() + [RUN, "--help"], capture_output=True,
                             text=True, cwd=ROOT)

@@ -88,6 +88,7 @@ def test_fuel_grows_with_the_payload_and_the_grade(tmp_path, transmission):
     assert by_grade[0] < by_grade[1] < by_grade[2]
 
 
+@pytest.mark.slow
 def test_a_flat_grade_profile_is_the_constant_grade(tmp_path):
     """A grade profile read against the distance every step, where it is 3 % everywhere,
     gives the run of the constant 3 % grade to the last bit."""
@@ -101,6 +102,7 @@ def test_a_flat_grade_profile_is_the_constant_grade(tmp_path):
         assert np.array_equal(a[name], b[name]), name
 
 
+@pytest.mark.slow
 def test_a_hill_on_the_way_costs_fuel_and_the_grade_follows_the_distance(tmp_path):
     needs_fmus()
     (tmp_path / "hill.csv").write_text("distance [m],grade [%]\n0,0\n300,0\n400,6\n700,6\n"
@@ -116,6 +118,7 @@ def test_a_hill_on_the_way_costs_fuel_and_the_grade_follows_the_distance(tmp_pat
     assert up["fuel_mass"][-1] > level["fuel_mass"][-1]
 
 
+@pytest.mark.slow
 def test_braking_energy_of_the_co_simulation_is_the_whole_vehicles(tmp_path):
     """The integral of the Vehicle FMU's P_brake against the whole-vehicle FMU's own E_brake
     on the same 200 s of UDDS: they differ by the coupling error only."""

@@ -127,6 +127,7 @@ def test_a_device_or_a_pipe_is_refused_before_it_is_read(tmp_path, special):
         cycles.load(path)
 
 
+@pytest.mark.slow
 def test_a_cycle_file_too_large_or_too_long_is_refused_before_it_is_parsed(tmp_path):
     big = tmp_path / "big.csv"
     with open(big, "wb") as f:

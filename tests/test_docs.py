@@ -88,12 +88,14 @@ def mkdocs_build(config: str, site: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=120)
 
 
+@pytest.mark.slow
 def test_the_site_builds_strictly_with_every_link_and_anchor_found(tmp_path):
     result = mkdocs_build(os.path.join(ROOT, "mkdocs.yml"), str(tmp_path / "site"))
     assert result.returncode == 0, result.stdout + result.stderr
     assert (tmp_path / "site" / "index.html").is_file()
 
 
+@pytest.mark.slow
 def test_the_strict_build_fails_on_a_broken_link_and_on_a_broken_anchor(tmp_path):
     """The validation settings of mkdocs.yml are what make --strict fail on links: a copy of the
     site with one broken link, and one with one broken anchor, must not build."""

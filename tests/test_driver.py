@@ -77,6 +77,7 @@ def test_driver_on_a_downhill_holds_with_the_brake():
     assert brake[late][:-1].min() > 0.0 and throttle[late].max() == 0.0
 
 
+@pytest.mark.slow
 def test_driver_holds_the_vehicle_at_a_stop_and_never_uses_both_pedals():
     cycle = cycles.load("nedc")
     t, v, throttle, brake = drive(cycle, TRUE)

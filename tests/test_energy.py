@@ -40,6 +40,7 @@ def run(system, cycle, vehicle, duration=None, lockup=None, args=ARGS):
     return run.signals, run.checks
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("vehicle", ["paper", "hmmwv"])
 @pytest.mark.parametrize("system", ["at4", "at", "cvt", "at-monolithic"])
 def test_the_breakdown_of_a_short_run_closes(system, vehicle):
@@ -60,6 +61,7 @@ def test_the_breakdown_of_a_short_run_closes(system, vehicle):
     assert balance["terms"]["engine"] > 0.5 * balance["fuel_J"]   # a diesel, at part load
 
 
+@pytest.mark.slow
 def test_the_road_load_terms_are_the_closed_forms_of_the_speed():
     """Drag and rolling resistance of the hmmwv body, 1/2 rho Cd A v^3 and m g (Cr + Cr_v2 v^2)
     v (level road, above the 0.1 m/s the rolling resistance fades in over), integrated from
@@ -78,6 +80,7 @@ def test_the_road_load_terms_are_the_closed_forms_of_the_speed():
     assert terms["potential"] == 0.0
 
 
+@pytest.mark.slow
 def test_what_is_not_accounted_for_is_the_integrators_error():
     """The hmmwv 6-speed on 150 s of UDDS, converter locked: what the terms leave of the fuel
     energy sits in the engine FMU's own balance (fuel = its losses + turbine work + the crank's
@@ -93,6 +96,7 @@ def test_what_is_not_accounted_for_is_the_integrators_error():
         coarse["terms"]["coupling_engine"], rel=0.01)
 
 
+@pytest.mark.slow
 def test_the_couplings_terms():
     """The energy the coupling engine -> transmission creates or destroys, from the two FMUs'
     own integrals (hmmwv 6-speed, 150 s of UDDS). With the converter open it is a coupling

@@ -98,6 +98,7 @@ def instant(start, interval, k):
     return float(Fraction(start) + k * Fraction(interval))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("interface,stop", [("CS", 100.0), ("ME", 10.0)])
 def test_sampled_counter_has_exact_instants(corpus_fmu, interface, stop):
     """10^5 instants of sample(0.0005, 0.001) in Co-Simulation (10^4 in Model Exchange, where
@@ -357,6 +358,7 @@ def test_delay_differential_equation(corpus_fmu, interface):
     assert np.max(np.abs(r["x"] - exact)) < STATE_ERROR
 
 
+@pytest.mark.slow
 def test_a_delay_makes_the_derivatives_depend_on_time(tmp_path):
     """der(x) = -delay(x, 1) reads the time through the history: Rosenbrock23 needs its df/dt
     (a model found autonomous gets df/dt = 0)."""

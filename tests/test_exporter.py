@@ -77,6 +77,7 @@ def test_rosenbrock_takes_df_dt_of_each_step(test_fmu, rtol):
     assert "at t = 5: 500 steps, 0 rejected" in log.splitlines()[-1]
 
 
+@pytest.mark.slow
 def test_models_whose_derivatives_do_not_depend_on_time_are_autonomous():
     """The exporter tells the runtime so (ModelDefinition.autonomous: Rosenbrock23 skips the
     evaluation of df/dt), also where the time reaches a derivative through other variables."""
@@ -206,6 +207,7 @@ def test_input_drives_first_order_lag(test_fmu, interface):
     assert np.max(np.abs(r["y"] - 2.0 * (1 - np.exp(-r["time"] / 0.5)))) < 1e-5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model,outputs,stop", [
     ("Decay", ["x"], 2.0), ("MassSpringDamper", ["position"], 5.0),
     ("LinearLoop", ["v", "a"], 2.0), ("NonlinearLoop", ["p", "q", "x"], 1.0)])
@@ -223,6 +225,7 @@ def test_agrees_with_rumoca_simulator(test_fmu, model, outputs, stop):
         assert np.max(np.abs(ours[name] - reference)) < 1e-4 * scale, name
 
 
+@pytest.mark.slow
 def test_model_c_of_both_standards_is_compiled_once(tmp_path, monkeypatch):
     """An FMU's FMI 2.0 and FMI 3.0 builds share model.c (the same preprocessed text, the same
     compiler and flags): the second build takes its object from the cache, so the cache holds

@@ -85,6 +85,7 @@ def listing(directory):
 
 # ---- item 9: outputs that must not be replaced ----
 
+@pytest.mark.slow
 @pytest.mark.parametrize("option", ["-o", "--depfile", "--emit-c"])
 def test_an_output_naming_the_source_is_refused_and_the_source_kept(decay, tmp_path, option):
     other = [] if option == "-o" else ["-o", tmp_path / "Decay.fmu"]
@@ -93,6 +94,7 @@ def test_an_output_naming_the_source_is_refused_and_the_source_kept(decay, tmp_p
     assert decay.read_text() == DECAY and listing(tmp_path) == ["Decay.mo"]
 
 
+@pytest.mark.slow
 def test_an_output_naming_any_file_of_the_source_package_is_refused(tmp_path):
     package = tmp_path / "P"
     package.mkdir()
@@ -105,6 +107,7 @@ def test_an_output_naming_any_file_of_the_source_package_is_refused(tmp_path):
         assert (package / target).read_bytes() == before
 
 
+@pytest.mark.slow
 def test_an_output_that_is_a_directory_or_a_pipe_is_refused(decay, tmp_path):
     """A pipe stands for /dev/null and other devices: not a regular file, so never replaced."""
     pipe = tmp_path / "pipe"
@@ -114,6 +117,7 @@ def test_an_output_that_is_a_directory_or_a_pipe_is_refused(decay, tmp_path):
     assert stat.S_ISFIFO(os.stat(pipe).st_mode) and listing(tmp_path) == ["Decay.mo", "pipe"]
 
 
+@pytest.mark.slow
 def test_depfile_and_c_file_are_renamed_into_place(decay, tmp_path):
     """Written to a temporary file and renamed: a hard link elsewhere to the old file keeps
     the old text (writing in place would change it too)."""
@@ -130,6 +134,7 @@ def test_depfile_and_c_file_are_renamed_into_place(decay, tmp_path):
 
 # ---- item 10: C names, and sources compiled with --no-binary ----
 
+@pytest.mark.slow
 def test_modelica_names_whose_c_names_collided_build_and_compute_right(tmp_path):
     source = tmp_path / "Names.mo"
     source.write_text(NAMES)
@@ -142,6 +147,7 @@ def test_modelica_names_whose_c_names_collided_build_and_compute_right(tmp_path)
         [2.0, 3.0, 3.0, 1.0, 2.0, 5.0])
 
 
+@pytest.mark.slow
 def test_no_binary_still_compiles_the_sources(decay, tmp_path):
     fmu = tmp_path / "Decay.fmu"
     result = build(decay, "Decay", "-o", fmu, "--no-binary", env=dict(os.environ, CC="false"))
@@ -159,6 +165,7 @@ def line_of(text):
         return next(k for k, line in enumerate(f, 1) if text in line)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name,said", [
     ("ExporterTests.Quadratur",
      "there is no class ExporterTests.Quadratur; did you mean ExporterTests.Quadrature"),
@@ -179,6 +186,7 @@ def test_a_class_that_is_missing_or_not_a_model_is_said_to_be_so(name, said):
 LATIN1 = 'within P;\nmodel Bad "caf\xe9"\n  Real x;\nequation\n  x = 1;\nend Bad;\n'.encode("latin-1")
 
 
+@pytest.mark.slow
 def test_a_source_that_is_not_utf8_beside_the_model_is_left_out_with_a_warning(tmp_path):
     package = tmp_path / "P"
     package.mkdir()
@@ -207,6 +215,7 @@ def test_a_source_that_is_not_utf8_beside_the_model_is_left_out_with_a_warning(t
         translate(str(tmp_path / "Decay.mo"), "Decay")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("option", ["-o", "--depfile", "--emit-c"])
 def test_an_output_in_a_missing_directory_is_an_error_and_nothing_is_written(decay, tmp_path, option):
     outputs = {"-o": tmp_path / "Decay.fmu", option: tmp_path / "no" / "such" / "file"}
@@ -215,6 +224,7 @@ def test_an_output_in_a_missing_directory_is_an_error_and_nothing_is_written(dec
     assert listing(tmp_path) == ["Decay.mo"]
 
 
+@pytest.mark.slow
 def test_an_output_in_a_read_only_directory_is_an_error(decay, tmp_path):
     read_only = tmp_path / "read-only"
     read_only.mkdir()
@@ -240,6 +250,7 @@ def test_a_full_disk_is_an_error_and_leaves_the_old_files(decay, tmp_path, monke
 
 # ---- item 17: file modes ----
 
+@pytest.mark.slow
 @pytest.mark.parametrize("umask,mode", [(0o022, 0o644), (0o027, 0o640)])
 def test_outputs_have_the_usual_mode(decay, tmp_path, umask, mode):
     files = [tmp_path / "Decay.fmu", tmp_path / "Decay.d", tmp_path / "model.c"]

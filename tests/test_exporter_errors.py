@@ -35,6 +35,7 @@ def source_error(tmp_path, model, text):
     return export_error(model, str(source))
 
 
+@pytest.mark.slow
 def test_unbalanced_model_names_the_undetermined_unknown():
     message = export_error("ExporterTests.Unbalanced")
     assert "not balanced: 1 equations for 2 unknowns" in message
@@ -90,11 +91,13 @@ def test_syntax_error_points_at_the_source(tmp_path):
     assert "Broken.mo" in message and ":4" in message
 
 
+@pytest.mark.slow
 def test_missing_file_and_unknown_model_are_named(tmp_path):
     assert "no-such.mo: no such file" in export_error("M", str(tmp_path / "no-such.mo"))
     assert "ExporterTests.NoSuchModel" in export_error("ExporterTests.NoSuchModel")
 
 
+@pytest.mark.slow
 def test_command_line_reports_error_and_writes_nothing(tmp_path):
     out = tmp_path / "x.fmu"
     result = subprocess.run([sys.executable, "-m", "fmus", "build", TEST_MODELS,
@@ -105,6 +108,7 @@ def test_command_line_reports_error_and_writes_nothing(tmp_path):
     assert not out.exists() and not list(tmp_path.iterdir())
 
 
+@pytest.mark.slow
 def test_command_line_prints_warnings_and_builds(tmp_path):
     """The static state selection of an index-reduced model is reported, the FMU written."""
     out = tmp_path / "Pendulum.fmu"
@@ -116,6 +120,7 @@ def test_command_line_prints_warnings_and_builds(tmp_path):
     assert result.stderr.startswith("warning: ") and "chose the states x, vx" in result.stderr
 
 
+@pytest.mark.slow
 def test_command_line_help():
     result = subprocess.run([sys.executable, "-m", "fmus", "build", "--help"], cwd=ROOT,
                             capture_output=True, text=True)
@@ -130,6 +135,7 @@ def run_with_log(fmu, interface, start_values):
     return log
 
 
+@pytest.mark.slow
 def test_an_fmu_logs_after_a_run_with_a_logger_of_its_own(test_fmu):
     """fmpy's logger proxy kept pointing at the freed callback of a run with its own logger: the
     next FMU that logged through fmpy's default callbacks crashed the process (a segmentation

@@ -310,6 +310,7 @@ def test_extrapolated_connections_in_closed_form(clocked_fmus, monkeypatch, orde
         assert abs(python["x"][n] - expected_x(order, extrapolation, n, h)) < 1e-12
 
 
+@pytest.mark.slow
 def test_a_source_without_output_derivatives_is_held_with_a_note(clocked_fmus, caplog):
     """A source with maxOutputDerivativeOrder 0 (NotInTime: no time derivative): the
     connection is held, said once, and the run is the one without extrapolation, to the bit."""
@@ -329,6 +330,7 @@ def test_an_unknown_extrapolation_is_refused():
         CoSimulation(CLOCKED, extrapolation="cubic")
 
 
+@pytest.mark.slow
 @needs_loop
 @pytest.mark.parametrize("order", ["gauss-seidel", "jacobi"])
 @pytest.mark.parametrize("system", ["at", "cvt"])
@@ -347,6 +349,7 @@ FULL_THROTTLE_5S = scenarios.parse({"duration": 5.0, "throttle": {"time": [0.0],
                                    "<test>", "launch")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("system", ["at", "cvt"])
 def test_linear_extrapolation_cuts_the_couplings_energy_error(system):
     """The energy a bond creates or destroys, measured exactly by the two FMUs' own integrals

@@ -86,6 +86,7 @@ def outputs_of(fmu):
 
 # ---- export -------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_the_cli_builds_both_standards_from_the_same_model_c(tmp_path):
     """python -m fmus build ... --fmi 3 and --fmi 2 (the default): model.c, the runtime and the
     FMI 2.0 API are the same files; the FMI 3.0 FMU adds its API and tables, and its
@@ -221,6 +222,7 @@ def input_signals(inputs, stop):
     return np.array(rows, dtype=[("time", float)] + [(n, float) for n in names])
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not PROJECT_FMUS3, reason="run `make fmus` first")
 @pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
 @pytest.mark.parametrize("fmu", PROJECT_FMUS3, ids=project_ids(PROJECT_FMUS3))
@@ -1032,6 +1034,7 @@ def cvode_with_jacobian(base, states, derivatives, exact):
     return Solver, counts
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not PROJECT_FMUS3, reason="run `make fmus` first")
 @pytest.mark.parametrize("fmu", PROJECT_FMUS3, ids=project_ids(PROJECT_FMUS3))
 def test_cvode_with_the_fmus_jacobian_integrates_the_same_states(fmu, monkeypatch):

@@ -57,6 +57,7 @@ def members(path) -> dict:
     return found
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(SYSTEMS))
 def test_an_archive_of_fmi3_fmus_is_valid_and_says_what_the_fmi2_one_says(archives, name,
                                                                            tmp_path):
@@ -76,6 +77,7 @@ def test_an_archive_of_fmi3_fmus_is_valid_and_says_what_the_fmi2_one_says(archiv
             assert a[member] == b[member], member
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(SYSTEMS))
 def test_an_archive_of_fmi3_fmus_runs_with_the_fmi2_systems_numbers(archives, name):
     """export (FMI 3.0 FMUs) -> import -> run: the TOML system's numbers with the FMI 2.0 FMUs,
@@ -88,6 +90,7 @@ def test_an_archive_of_fmi3_fmus_runs_with_the_fmi2_systems_numbers(archives, na
         assert np.array_equal(theirs[signal], ours[signal], equal_nan=True), signal
 
 
+@pytest.mark.slow
 def test_the_driver_fmu_of_an_fmi3_archive_drives_as_the_fmi2_one(archives):
     """The speed controller FMU in FMI 3.0, stepped by our master (--driver fmu)."""
     open_loop = scenarios.parse({"duration": SHORT.duration,
@@ -103,6 +106,7 @@ STUDY = ('systems = ["at", "cvt"]\nstep = 0.01\n[factors]\n"vehicle.chassis.m" =
          "lockup = [false, true]\n")
 
 
+@pytest.mark.slow
 def test_a_study_on_fmi3_fmus_takes_their_parameters_as_factors_and_gives_the_fmi2_rows(tmp_path):
     """A factor on an FMU parameter: an FMI 3.0 Float64 is the Real the study knows (it was
     refused as 'a Float64 ... only Real, Integer and Boolean parameters can be factors').  The

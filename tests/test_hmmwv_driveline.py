@@ -97,6 +97,7 @@ def test_shift_lines_keep_hysteresis_for_every_gear_and_throttle():
             assert shift_line(u, *dn) / step < shift_line(u, *up), (u, g)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("throttle", [0.1, 0.5, 0.9])
 def test_upshifts_and_downshifts_at_the_shift_lines_once_each(throttle):
     """Output speed ramped slowly up through all four gears and down again at a steady throttle:
@@ -154,6 +155,7 @@ def climb(low_range, duration=40.0):
     return cosim.run(scenario), parameters
 
 
+@pytest.mark.slow
 def test_sixty_percent_grade_is_climbed_in_low_range_at_gvw():
     """GVW 4672 kg on 60 %: the road load m g (sin + Cr cos) R at the wheels is 11.2 kN m. In
     low range the wheel torque the driveline delivers at launch (propeller torque x axle ratio

@@ -303,6 +303,7 @@ def test_dummy_states_are_calculated_in_the_model_description(index_fmu):
 
 # ---- warnings and errors --------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_the_static_choice_and_what_it_depends_on_is_reported():
     found = translation_warnings("Pendulum")
     assert len(found) == 1
@@ -311,12 +312,14 @@ def test_the_static_choice_and_what_it_depends_on_is_reported():
     assert translation_warnings("RigidInertiasNever") == []     # never is honoured
 
 
+@pytest.mark.slow
 def test_state_select_always_that_cannot_be_honoured_is_reported():
     found = translation_warnings("AlwaysConflict")
     assert len(found) == 1
     assert "w2 has stateSelect = StateSelect.always but is not a state" in found[0]
 
 
+@pytest.mark.slow
 def test_state_select_never_on_a_state_of_an_index_1_model_is_reported(tmp_path):
     source = tmp_path / "Never.mo"
     source.write_text("model Never\n  Real x(start = 1, fixed = true, stateSelect = "
@@ -326,6 +329,7 @@ def test_state_select_never_on_a_state_of_an_index_1_model_is_reported(tmp_path)
     assert "x has stateSelect = StateSelect.never but is a state" in found[0]
 
 
+@pytest.mark.slow
 def test_undifferentiable_function_names_the_equation_and_the_function():
     message = export_error("UndifferentiableConstraint")
     assert "IndexReductionTests.mo:" in message and "x2 = loopedLift(x1)" in message
@@ -339,6 +343,7 @@ def test_constraint_on_an_input_names_the_input():
     assert "the input u, whose derivative is not known" in message
 
 
+@pytest.mark.slow
 def test_singular_model_that_index_reduction_cannot_fix_names_both_parts():
     message = export_error("OverAndUnderDetermined")
     assert "structurally singular, and index reduction cannot make it regular" in message

@@ -58,6 +58,7 @@ def _start_of(fmu: str, name: str) -> str:
     return float(next(iter(variable)).get("start"))
 
 
+@pytest.mark.slow
 def test_a_model_of_the_users_builds_with_a_library_given_by_option(library):
     _write(str(library / "user"), {"Use.mo": "model Use\n  Lib.Parts.Decay decay(k = 3);\nend Use;\n"})
     fmu = str(library / "Use.fmu")
@@ -69,6 +70,7 @@ def test_a_model_of_the_users_builds_with_a_library_given_by_option(library):
     assert main(["build", str(library / "user" / "Use.mo"), "Use", "-o", fmu]) == 1
 
 
+@pytest.mark.slow
 def test_the_form_of_today_still_builds_the_librarys_own_example(library, monkeypatch):
     """The library's package directory as the source, MODELICAPATH beside it."""
     monkeypatch.setenv("MODELICAPATH", str(library / "lib"))
@@ -89,6 +91,7 @@ def _build_demo(library, fmu_name="Demo.fmu"):
     return fmu
 
 
+@pytest.mark.slow
 def test_a_changed_library_file_is_seen_by_the_next_build(library, monkeypatch):
     assert _start_of(_build_demo(library), "decay.k") == 2
     kept = os.listdir(library / "cache" / "libraries" / "flat")
@@ -107,6 +110,7 @@ def _no_rumoca(*args, **kwargs):
     raise AssertionError("rumoca was asked although the flat model was kept")
 
 
+@pytest.mark.slow
 def test_a_new_class_that_the_lookup_finds_first_is_seen(library, monkeypatch):
     """MLS 5.3: Parts.Decay in Lib.Examples.Demo is looked up in Lib.Examples first, so a new
     package Lib.Examples.Parts hides Lib.Parts; the build must see the file it was not given."""

@@ -99,6 +99,7 @@ def test_the_tube_is_the_extreme_of_the_reference_over_the_window():
 
 # ---- the child runner ---------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_a_child_is_killed_at_its_time_limit_and_its_peak_memory_is_its_own():
     slow = child.run([sys.executable, "-c", "import time; time.sleep(30)"], timeout=1.0)
     assert slow.timed_out and slow.seconds < 10 and "time limit" in slow.ended()

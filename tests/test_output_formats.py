@@ -61,6 +61,7 @@ def test_a_parquet_of_columns_of_different_lengths_is_refused(tmp_path):
         write_columns(str(tmp_path / "x"), {"a": ([1.0], "1")}, "xlsx")
 
 
+@pytest.mark.slow
 def test_a_run_writes_its_arrays_as_parquet_and_the_same_csv_as_before(tmp_path):
     for stem in ("EngineTC", "ATGearbox", "Vehicle"):
         project_fmu(stem)

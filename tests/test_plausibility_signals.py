@@ -55,6 +55,7 @@ def test_an_engine_turning_backwards_fails():
         "the engine turns backwards (-901.3 rad/s) from t = 0.1 s"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("transmission", ["at", "cvt"])
 def test_a_vehicle_rolling_back_down_a_grade_with_its_engine_reversed_is_not_plausible(tmp_path, transmission):
     """Standing on a 0.49 rad grade with the throttle closed: the vehicle rolls back and drives

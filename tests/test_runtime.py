@@ -165,6 +165,7 @@ def failing(call, *args):
 
 # ---- build and model description ----
 
+@pytest.mark.slow
 def test_runtime_compiles_without_warnings(tmp_path):
     messages = compile_runtime(FIXTURE / "model.c", tmp_path / "strict.so",
                                ["-Wextra", "-pedantic", "-Werror"])

@@ -118,6 +118,7 @@ def test_exported_system_says_what_it_is(exported):
     assert values["profileValues[1]"] == "90.0" and values["kp"] == "25.0"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["at", "cvt"])
 def test_libcosim_runs_the_exported_system_as_our_master_does_in_jacobi_order(exported, name):
     """libcosim loads the archive itself (components, connections, parameter sets, macro step)
@@ -137,6 +138,7 @@ def test_libcosim_runs_the_exported_system_as_our_master_does_in_jacobi_order(ex
     assert np.max(np.abs(seidel["v"][1:] - theirs["v"])) > 1e-3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["at", "cvt"])
 def test_the_driver_fmu_drives_as_the_masters_controller_does(exported, name):
     """The speed controller as an FMU, stepped first in Gauss-Seidel order, gives the numbers of

@@ -163,6 +163,7 @@ def test_booleans_that_restate_the_fmus_start_are_not_written(archive):
 
 # ---- SSP 2.0 beside 1.0 ----
 
+@pytest.mark.slow
 def test_an_ssp_2_archive_runs_as_its_1_0_twin(archive, tmp_path):
     """What OMSimulator writes: the same namespaces with version="2.0", validated against SSP
     2.0's own schemas; the run is the 1.0 archive's to the bit."""
@@ -203,6 +204,7 @@ def test_an_fmu_that_unpacks_beyond_its_bound_is_refused(tmp_path):
     assert archives.check_zip(str(bomb), 3_000_000, "instance 'engine'").namelist()
 
 
+@pytest.mark.slow
 def test_export_makes_the_folder_it_writes_into_and_refuses_an_infinite_step(archive, tmp_path):
     """`make ssp` on a fresh clone: build/ssp does not exist yet."""
     target = tmp_path / "new" / "folder"

@@ -34,6 +34,7 @@ def run_with_engine(fmu, tmp_path):
                           capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, change, message", [
     ("nobin.fmu", {"drop": lambda n: n.startswith("binaries/")},
      "no binary for linux64 (it has no binaries): it cannot run here"),
@@ -137,6 +138,7 @@ def test_a_foreign_fmu_that_fails_to_instantiate_is_reported_with_its_own_reason
     assert "(no message)" not in done.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("value", ["0", "-1", "inf", "nan", "ten"])
 def test_a_timeout_that_is_not_a_positive_number_of_seconds_is_refused(value):
     done = subprocess.run([sys.executable, "cosim/run.py", "--transmission", "at", "--timeout",

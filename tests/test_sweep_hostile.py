@@ -92,6 +92,7 @@ def test_a_study_that_cannot_be_bounded_or_labelled_right_is_refused(study_file,
         load(path, fmu_dir=FMU_DIR)
 
 
+@pytest.mark.slow
 def test_a_case_that_hangs_in_an_fmu_call_is_given_up_at_its_timeout(monkeypatch):
     """A doStep that never returns (here: the C library's sleep, in foreign code as an FMU's
     call is) no longer holds the worker: the case is recorded as failed at its timeout."""
@@ -135,6 +136,7 @@ def _peer(answer):
     return f"tcp://127.0.0.1:{server.getsockname()[1]}", server
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("answer, message", [
     (None, "did not complete its handshake within 1 s"),
     (b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n" * 3, "did not answer as a Dask"),

@@ -34,6 +34,7 @@ def rows_of(study, fuel, time):
     return rows
 
 
+@pytest.mark.slow
 def test_heatmap_is_the_mean_difference_over_the_other_factors(study, tmp_path):
     # AT burns 1 kg; the CVT 2 % less on dry, 4 % more on ice, and 1 % more again at 3400 kg
     def fuel(system, p):
@@ -55,6 +56,7 @@ def test_heatmap_is_the_mean_difference_over_the_other_factors(study, tmp_path):
     assert "`cvt` has the lower fuel_kg at 4 of 8 points" in summary
 
 
+@pytest.mark.slow
 def test_a_failed_case_leaves_its_point_out_and_is_listed(study, tmp_path):
     rows = rows_of(study, lambda system, p: 1.0 if system == "at" else 0.9, lambda system, p: 5.0)
     rows[1].update(status="failed", fuel_kg=None, error="FMU 'vehicle' (Vehicle) returned Error")

@@ -101,6 +101,7 @@ def test_case_key_changes_with_everything_that_determines_a_result(tmp_path):
 
 
 
+@pytest.mark.slow
 def test_grid_study_cases(study_file):
     path = study_file('systems = ["at", "cvt"]\n[factors]\nsurface = ["dry", "snow"]\n'
                       'grade_percent = [0, 6]\n"vehicle.chassis.m" = { start = 2400.0, stop = 3400.0, num = 3 }\n'
@@ -150,6 +151,7 @@ def test_table_and_latin_hypercube_studies(study_file):
     assert all(0.3 <= c.task.scenario.ki <= 0.7 for c in study.cases)
 
 
+@pytest.mark.slow
 def test_vehicle_payload_and_lockup_factors_set_the_fmu_start_values(study_file, tmp_path):
     """The values a case starts its FMUs with are the vehicle set's (cosim/data/vehicles/*.toml, as
     written there), the payload and lock-up of its factors, and an FMU parameter factor over

@@ -465,6 +465,7 @@ def test_no_shift_at_constant_speed(at_ratios, gear):
             assert np.all(record["gear"][1:] == record["gear"][1]), (u, w_out)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["up", "down"])
 def test_no_hunting_when_the_speed_wanders_around_a_shift_line(at_ratios, kind):
     """Output speed oscillating +-2 % (period 5 s) around each shift line for 60 s at constant
@@ -481,6 +482,7 @@ def test_no_hunting_when_the_speed_wanders_around_a_shift_line(at_ratios, kind):
             assert changes <= 1, (u, gear, kind)
 
 
+@pytest.mark.slow
 def test_no_hunting_in_the_vehicle_at_constant_throttle():
     """VehicleAT at constant part throttle for 300 s: the vehicle settles at the speed where
     drag balances the engine; gears only go up on the way, and no shift happens once the speed

@@ -87,6 +87,7 @@ def test_at_gears_go_up_one_by_one_at_the_full_throttle_shift_speeds(full_thrott
             r["w_prop"][k] * ratios[old - 1] * RPM + 1.0
 
 
+@pytest.mark.slow
 def test_cvt_ratio_follows_the_ool_target_inside_its_range(full_throttle):
     """The ratio stays inside the radii map's range and follows the wanted ratio within 1 %
     throughout (so the turbine runs within 1 % of the OOL speed once the ratio is free)."""
@@ -120,6 +121,7 @@ def test_energy_audit_closes(full_throttle, paper_tables, stem):
     assert audit["E_wheel"] == pytest.approx(expected, rel=1e-3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("stem", STEMS)
 def test_cosimulation_agrees_with_cvode(full_throttle, stem):
     """The same FMU in Model Exchange, integrated by fmpy's CVode (an independent integrator,

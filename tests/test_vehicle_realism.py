@@ -152,6 +152,7 @@ def speed_control(transmission, vehicle, grade, duration, kmh, brake=True):
     return CoSimulation(system, parameters=parameters).run(scenario)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("transmission", ["at", "cvt"])
 @pytest.mark.parametrize("vehicle", ["paper", "hmmwv"])
 def test_downhill_10_percent_at_60_kmh_is_held_with_the_brake(transmission, vehicle):
@@ -251,6 +252,7 @@ def steady(stem, vehicle, throttle, changes=None, stop=150.0):
         return car.run(stop, 0.1, names)
 
 
+@pytest.mark.slow
 def test_at_lock_up_removes_converter_slip_and_loss():
     """hmmwv AT at a steady 30 % throttle in a high gear: locked up, the speed ratio is 1 within
     1e-3 and the converter (fluid and clutch) dissipates under 0.5 % of the engine power; with
@@ -269,6 +271,7 @@ def test_at_lock_up_removes_converter_slip_and_loss():
     assert np.all(open_["lockup"] == 0.0)
 
 
+@pytest.mark.slow
 def test_cvt_engine_speed_follows_the_ool_target():
     """hmmwv CVT at constant part throttle (below the power mode): once the ratio is free and
     the clutch locked, the engine speed is within 2 % of the strategy's target."""
@@ -388,6 +391,7 @@ def test_rolling_resistance_follows_the_pressure_and_speed_law():
         assert law == pytest.approx(published, rel=1e-4)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("transmission", ["at", "cvt"])
 def test_hmmwv_highway_consumption_at_gvw_is_inside_the_published_band(transmission):
     """The published highway figures, 25 gal for 350 mi (16.8 L/100 km, Army fact file) and
@@ -412,6 +416,7 @@ def test_hmmwv_highway_consumption_at_gvw_is_inside_the_published_band(transmiss
 
 # ======================================= energy audit ======================================
 
+@pytest.mark.slow
 @pytest.mark.parametrize("stem", ["VehicleAT", "VehicleCVT"])
 def test_energy_audit_with_brakes_and_clutch(stem):
     """hmmwv set: 40 s at 60 % throttle (the clutch locks up), then 20 s braking at 30 % to a
@@ -444,6 +449,7 @@ def test_energy_audit_with_brakes_and_clutch(stem):
 
 # ======================================= vehicle sets ======================================
 
+@pytest.mark.slow
 def test_paper_set_is_the_fmu_defaults():
     """Applying `paper` changes no start value of any FMU: the defaults are the paper's."""
     from fmpy import read_model_description
