@@ -10,7 +10,6 @@ Cd' = (1/2 rho Cd A + m g Cr_v2) / (1/2 rho_FASTSim A).  FASTSim follows the sch
 on a 1 s grid, the co-simulation follows it with the cycle driver within the EPA tolerance."""
 from types import SimpleNamespace
 
-import fastsim
 import numpy as np
 import pytest
 import yaml
@@ -27,11 +26,13 @@ ARGS = SimpleNamespace(fmu_dir=FMU_DIR, step=0.01, order="gauss-seidel", toleran
 CYCLES = {"udds": "udds.csv", "hwfet": "hwfet.csv"}     # ours: FASTSim's resources
 
 
-def fastsim_vehicle(drag_coef: float) -> fastsim.Vehicle:
-    """FASTSim's conventional 2012 Ford Fusion made the hmmwv set's vehicle where the road load
+def fastsim_vehicle(drag_coef: float):
+    """The fastsim.Vehicle of FASTSim's conventional 2012 Ford Fusion made the hmmwv set's vehicle where the road load
     is concerned: its mass with the payload, frontal area, rolling resistance coefficient and
     the given drag coefficient, and an engine of the set's rated power (so that it can follow
     the schedule as the co-simulated HMMWV does)."""
+    import fastsim  # here, not at the top: importing it takes a second, in every collection
+
     values = vehicles.load("hmmwv").values
     chassis, engine = values["chassis"], values["engine"]
     rated = max(t * n * RPM for t, n in zip(engine["engine.T_fl"], engine["engine.N_fl"]))
@@ -55,6 +56,8 @@ def fastsim_road_load(cycle: str) -> float:
     without) is not the one it uses (measured: the drag power is 1/2 rho Cd A v^3 of the step's
     mean speed with rho = 1.1728, never 1.2).  So the drag power is checked against that law at
     every step before its work is compared."""
+    import fastsim
+
     chassis = vehicles.load("hmmwv").values["chassis"]
     mass = chassis["m"] + chassis["payload"]
     rho = fastsim.Air.get_density(None, None)
