@@ -114,9 +114,12 @@ $(FMI_SIM): | $(VENV)/.installed
 verify: fmus loop
 	$(PY) -m cosim.verification
 
-# Co-simulation against the monolithic reference for macro steps 0.001 ... 0.05 s.
+# Co-simulation against the monolithic reference for macro steps 0.001 ... 0.5 s, with the
+# inputs held (speed-control-step-study/) and extrapolated linearly (-step-study-linear/): the
+# coupling error's order, 1 and 2, side by side.
 study: fmus loop
 	$(PY) cosim/run.py --study steps
+	$(PY) cosim/run.py --study steps --extrapolation linear
 
 # AT vs CVT on the standard drive cycles: 4 cycles x 2 vehicle sets x lock-up off/on x AT/CVT.
 cycles: fmus loop

@@ -243,10 +243,17 @@ def results_stem(scenario):
     return scenario.name if vehicle == "paper" else f"{scenario.name}-{vehicle}"
 
 
+def study_name(args, scenario):
+    """The step study's result set: <scenario>-step-study, -step-study-linear with linear
+    extrapolation (so that `make study` keeps both)."""
+    linear = getattr(args, "extrapolation", "none") == "linear"
+    return f"{results_stem(scenario)}-step-study" + ("-linear" if linear else "")
+
+
 def set_name(args, scenario, system):
-    """The result set a command writes: <scenario>-<run>, -comparison or -step-study."""
+    """The result set a command writes: <scenario>-<run>, -comparison or -step-study[-linear]."""
     if args.study:
-        return f"{results_stem(scenario)}-step-study"
+        return study_name(args, scenario)
     if args.compare:
         return f"{results_stem(scenario)}-comparison"
     return f"{results_stem(scenario)}-{system.name}"
@@ -361,7 +368,7 @@ def study_steps(args, scenario, out):
                 row[f"{key}_order"] = (math.log(error / before) / math.log(h / previous["step_s"])
                                        if before and error > 0 else None)
             rows.append(row)
-    stem = os.path.join(out, f"{results_stem(scenario)}-step-study")
+    stem = os.path.join(out, study_name(args, scenario))
     write_json(stem + ".json", rows)
     lines = [f"# Macro-step study: {results_stem(scenario)}", "",
              f"Inputs over a macro step: {getattr(args, 'extrapolation', 'none')} "

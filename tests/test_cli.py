@@ -13,6 +13,7 @@ from test_cosim import needs_fmus
 
 from cosim import cli
 from cosim import run as run_script
+from cosim import scenario as scenarios
 
 SCRIPT = os.path.join(sysconfig.get_path("scripts"), "hmmwv")
 
@@ -95,3 +96,12 @@ def test_hmmwv_run_writes_what_run_py_writes(tmp_path, capsys):
     ours, theirs = result_files(tmp_path / "hmmwv"), result_files(tmp_path / "script")
     assert sorted(ours) == ["short-cvt/short-cvt.csv", "short-cvt/short-cvt.md"]
     assert ours == theirs
+
+
+def test_the_step_study_with_linear_extrapolation_is_a_result_set_of_its_own():
+    """make study runs the study held and linear: the two must not overwrite each other."""
+    scenario = scenarios.load("speed-control")
+    held = run_script.parse_arguments(["--study", "steps"])
+    linear = run_script.parse_arguments(["--study", "steps", "--extrapolation", "linear"])
+    assert run_script.set_name(held, scenario, None) == "speed-control-step-study"
+    assert run_script.set_name(linear, scenario, None) == "speed-control-step-study-linear"
