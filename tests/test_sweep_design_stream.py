@@ -125,6 +125,7 @@ def materialised_bytes(point: dict, n: int) -> int:
 PEAK_BOUND = 100 * 2**20
 
 
+@pytest.mark.slow     # over half a second (CONTRIBUTING.md)
 def test_a_million_point_grid_loads_without_its_points(study_file):
     path = study_file('systems = ["at"]\n[factors]\n'
                       '"vehicle.chassis.m" = { start = 2000.0, stop = 2990.0, step = 10.0 }\n'
@@ -143,6 +144,7 @@ def test_a_million_point_grid_loads_without_its_points(study_file):
     assert peak < PEAK_BOUND < materialised_bytes(last.factors, 1_000_000) / 2, peak
 
 
+@pytest.mark.slow     # over half a second (CONTRIBUTING.md)
 def test_a_million_point_latin_hypercube_loads_without_its_points(study_file):
     path = study_file('systems = ["at"]\n[design]\ntype = "latin-hypercube"\nsamples = 1000000\nseed = 5\n'
                       '[factors]\n"vehicle.chassis.m" = { distribution = "uniform", low = 2000.0, high = 3000.0 }\n'
@@ -202,6 +204,7 @@ def test_a_latin_hypercube_repeating_a_point_is_refused_at_the_first_repeat(stud
                                 "use fewer samples or a grid)")
 
 
+@pytest.mark.slow     # over half a second (CONTRIBUTING.md)
 def test_a_combination_of_valid_levels_that_makes_no_scenario_is_refused(tmp_path, monkeypatch):
     """duration 1000 s is valid on the UDDS (1369 s) and 100 s on the HWFET (765 s); together,
     1000 s of the HWFET is not.  At load, as every combination is checked; with fewer
@@ -302,6 +305,7 @@ def test_a_million_point_study_resumes_taking_its_cases_one_by_one(study_file, t
     assert math.isclose(loaded.points[999_999]["vehicle.chassis.Cd"], 0.6)
 
 
+@pytest.mark.slow     # over half a second (CONTRIBUTING.md)
 def test_start_values_are_the_vehicle_sets_with_the_payload_put_over(study_file):
     """The set's values are resolved once per set and lock-up and the payload put over them:
     each case's start values are cosim.vehicles.scenario_parameters of its scenario, entry for
