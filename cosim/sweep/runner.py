@@ -189,8 +189,10 @@ def _connect(address: str, seconds: float = CONNECT_SECONDS) -> Client:
     answer = {}
 
     def connect():
+        # not dask's default client: an attempt given up on (a silent peer) would otherwise stay
+        # the process's default, and dask's compute() in the same process wait on it forever
         try:
-            answer["client"] = Client(address, timeout=f"{seconds}s")
+            answer["client"] = Client(address, timeout=f"{seconds}s", set_as_default=False)
         except BaseException as exc:      # reported to the caller, whatever the peer sent
             answer["error"] = exc
 
@@ -352,7 +354,7 @@ def _execute(client, todo, remaining, table, outcome, plugin, progress, batch=No
     alone = collections.deque()       # cases of a task whose workers died: run one at a time
     case_seconds = []                 # wall times of the finished cases, for batch_size
     flight = {}
-    futures = as_completed()
+    futures = as_completed(loop=client.loop)      # the study's client, not dask's default
 
     def threads():          # at least one batch in flight: with no worker it waits for one
         return max(sum(client.nthreads().values()), 1)
