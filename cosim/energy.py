@@ -100,15 +100,40 @@ def _changes(result) -> dict:
             for name, values in result.items() if name.startswith(PREFIX)}
 
 
+# The FMUs' roles in the breakdown, by the energies they record (their instance names are the
+# system's own: "gearbox" in ours, anything in a user's system file)
+_ROLES = {frozenset(_ENGINE): "engine", frozenset(_GEARBOX): "gearbox",
+          frozenset(_VEHICLE): "vehicle", frozenset(_WHOLE): "whole"}
+
+
+def _roles(e: dict) -> dict | None:
+    """{role: {what: J}} of the changes {instance.what: J}, each instance's role found from the
+    energies it recorded: one whole-vehicle FMU, or one engine, one gearbox and one vehicle;
+    None for any other set of instances (no breakdown)."""
+    by_instance = {}
+    for key, value in e.items():
+        instance, what = key.split(".", 1)
+        by_instance.setdefault(instance, {})[what] = value
+    roles = {}
+    for whats in by_instance.values():
+        role = _ROLES.get(frozenset(whats))
+        if role is None or role in roles:
+            return None
+        roles[role] = whats
+    return roles if set(roles) in ({"whole"}, {"engine", "gearbox", "vehicle"}) else None
+
+
 def breakdown(result: dict) -> dict | None:
     """{"fuel_J", "terms": {term: J}, "residual_J", "closure"} of a run recorded with
-    `recording`'s signals (None without them).  closure = residual / fuel energy: fuel energy
-    less all terms, which the conservation of energy makes zero."""
-    e = _changes(result)
-    if not e:
+    `recording`'s signals (None without them, or with those of other instances than one
+    whole-vehicle FMU or one engine, one gearbox and one vehicle, whatever their names).
+    closure = residual / fuel energy: fuel energy less all terms, which the conservation of
+    energy makes zero."""
+    roles = _roles(_changes(result))
+    if roles is None:
         return None
-    if "vehicle.brake_work" in e:        # one whole-vehicle FMU
-        w = {k.split(".", 1)[1]: v for k, v in e.items()}
+    if "whole" in roles:        # one whole-vehicle FMU
+        w = roles["whole"]
         terms = {"engine": w["fuel"] - w["brake_work"], "accessories": w["accessories"],
                  "converter": w["fluid"] + w["clutch"], "coupling_engine": 0.0,
                  "transmission": w["gears"] - w["final"], "coupling_transmission": 0.0,
@@ -116,9 +141,7 @@ def breakdown(result: dict) -> dict | None:
         fuel = w["fuel"]
         road = w
     else:
-        engine = {k.split(".", 1)[1]: v for k, v in e.items() if k.startswith("engine.")}
-        box = {k.split(".", 1)[1]: v for k, v in e.items() if k.startswith("transmission.")}
-        road = {k.split(".", 1)[1]: v for k, v in e.items() if k.startswith("vehicle.")}
+        engine, box, road = roles["engine"], roles["gearbox"], roles["vehicle"]
         fuel = engine["fuel"]
         terms = {"engine": engine["engine"], "accessories": engine["accessories"],
                  "converter": engine["converter"],
