@@ -29,7 +29,8 @@ from fmus.cache import build_cached
 from fmus.settings import SOLVER_METHODS
 
 METHOD = {m.short: m.number for m in SOLVER_METHODS}
-CVT = "transmission"                    # the CVT's instance in the cvt system
+# the CVT's instance in the cvt system
+CVT = next(name for name, source in load_systems()["cvt"].instances if source == "CVT")
 SIGNALS = ("v", "fuel_mass", "ratio")
 CASES = [("Rosenbrock23", 1e-6), ("Rodas4", 1e-6), ("Rodas4", 1e-5), ("Rodas4", 1e-4),
          ("Rodas4", 1e-3)]

@@ -210,3 +210,17 @@ def study_file(tmp_path):
     def write(body):
         return write_study(str(tmp_path), body)
     return write
+
+
+def systems_with_old_gearbox_name(directory) -> str:
+    """The path of a copy of cosim/data/systems.toml, written into `directory`, whose gearbox
+    instance is called `transmission`, as ours was before it became `gearbox` (the name
+    OMSimulator does not strip: docs/interop.md): a user's file may still call it that."""
+    with open(os.path.join(ROOT, "cosim", "data", "systems.toml")) as f:
+        text = f.read()
+    old = text.replace('["gearbox", ', '["transmission", ').replace('"gearbox.', '"transmission.')
+    assert '"gearbox' not in old, "a use of the instance left unrenamed"
+    path = os.path.join(str(directory), "old-names.toml")
+    with open(path, "w") as f:
+        f.write(old)
+    return path

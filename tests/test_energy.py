@@ -8,7 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from conftest import FMU_DIR, project_fmu
+from conftest import FMU_DIR, project_fmu, systems_with_old_gearbox_name
 
 from cosim import cycles, energy, vehicles
 from cosim import scenario as scenarios
@@ -129,6 +129,23 @@ def test_a_system_of_other_fmus_has_no_breakdown(tmp_path):
     assert energy.recording(swapped, FMU_DIR) is swapped
     assert set(energy.recording(system, FMU_DIR).signals) > set(system.signals)
     assert energy.breakdown({"time": np.zeros(2)}) is None
+
+
+def test_the_breakdown_does_not_depend_on_the_instances_names(tmp_path):
+    """A user's system file that calls the gearbox `transmission` (ours did before it became
+    `gearbox`) still runs, to the bit as ours, and gives the same breakdown: each FMU's role
+    is found from the energies it records, not from its instance's name."""
+    needs_fmus()
+    old = load_systems(systems_with_old_gearbox_name(tmp_path))["at"]
+    assert ("transmission", "ATGearbox") in old.instances
+    ours, theirs = (run(system, "udds", "hmmwv", duration=60.0) for system in ("at", old))
+    assert {k.replace("gearbox.", "transmission."): v for k, v in ours[0].items()}.keys() == \
+        theirs[0].keys()
+    for name, values in ours[0].items():
+        assert np.array_equal(values, theirs[0][name.replace("gearbox.", "transmission.")],
+                              equal_nan=True), name
+    assert ours[1]["energy"] is not None and theirs[1]["energy"] == ours[1]["energy"]
+    assert ours[1]["energy"]["terms"]["transmission"] > 0
 
 
 @pytest.mark.slow

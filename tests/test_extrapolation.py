@@ -360,8 +360,8 @@ def test_linear_extrapolation_cuts_the_couplings_energy_error(system):
         s = run_.signals
         residuals[extrapolation] = abs(
             (s["energy.engine.turbine"][-1] - s["energy.engine.turbine"][0])
-            - (s["energy.transmission.transmission_in"][-1]
-               - s["energy.transmission.transmission_in"][0]))
+            - (s["energy.gearbox.transmission_in"][-1]
+               - s["energy.gearbox.transmission_in"][0]))
         assert run_.checks["passed"], run_.checks["failures"]
         assert ("der(engine.tau_turbine)" in s) == (extrapolation == "linear")
     assert residuals["linear"] <= residuals["none"] / 3, residuals

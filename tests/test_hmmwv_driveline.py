@@ -32,7 +32,7 @@ def at4_set(vehicle="hmmwv"):
     system = load_systems()["at4"]
     project_fmu("AT4Gearbox")
     values = vehicles.load(vehicle).parameters(system, FMU_DIR)
-    return {k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("transmission.")}
+    return {k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("gearbox.")}
 
 
 def shift_line(u, low, high, u_low=0.2, u_high=0.8):
@@ -168,7 +168,7 @@ def test_sixty_percent_grade_is_climbed_in_low_range_at_gvw():
     load = mass * G * (math.sin(theta) + cr * math.cos(theta)) * R_WHEEL
 
     def wheel(result):
-        return (np.asarray(result["transmission.tau_out"]) * p["vehicle.chassis.i_final"]
+        return (np.asarray(result["gearbox.tau_out"]) * p["vehicle.chassis.i_final"]
                 * p["vehicle.chassis.eta_final"])
     assert np.max(wheel(r)[r["time"] < 2]) > load
     late = r["time"] > 20
@@ -220,7 +220,7 @@ def test_cvt_coast_target_has_the_engines_pedal_hysteresis():
     system = load_systems()["cvt"]
     project_fmu("CVT")
     start = {k.split(".", 1)[1]: v for k, v in vehicles.load("hmmwv").parameters(system, FMU_DIR).items()
-             if k.startswith("transmission.")}
+             if k.startswith("gearbox.")}
     assert (start["transmission.ratioLogic.u_closed"] if "transmission.ratioLogic.u_closed" in start
             else 0.005, start["transmission.ratioLogic.u_resume"]) == (0.005, 0.02)
     with Slave(project_fmu("CVT"), start=start) as cvt:
@@ -277,7 +277,7 @@ def test_paper_speed_control_is_bit_identical_to_the_unchanged_models(tmp_path):
                              capture_output=True, check=True).stdout
     subprocess.run(["tar", "-x", "-C", str(old)], input=archive, check=True)
     fmus = {}
-    for instance, model in (("engine", "Subsystems.EngineTC"), ("transmission", "Subsystems.ATGearbox"),
+    for instance, model in (("engine", "Subsystems.EngineTC"), ("gearbox", "Subsystems.ATGearbox"),
                             ("vehicle", "Subsystems.Vehicle")):
         path = tmp_path / f"{model.split('.')[1]}.fmu"
         subprocess.run([sys.executable, "-m", "fmus", "build", str(old / "modelica" / "HMMWV"),

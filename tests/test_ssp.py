@@ -107,7 +107,7 @@ def test_exported_system_says_what_it_is(exported):
     engine = root.find("ssd:System/ssd:Elements/ssd:Component[@name='engine']", ns)
     w = engine.find("ssd:Connectors/ssd:Connector[@name='w_engine']", ns)
     assert w.get("kind") == "output" and w.find("ssc:Real", ns).get("unit") == "rad/s"
-    gear = root.find(".//ssd:Component[@name='transmission']//ssd:Connector[@name='gear']", ns)
+    gear = root.find(".//ssd:Component[@name='gearbox']//ssd:Connector[@name='gear']", ns)
     assert gear.find("ssc:Integer", ns) is not None
     assert root.find("ssd:Units/ssc:Unit[@name='rad/s']/ssc:BaseUnit", ns).attrib == {"rad": "1", "s": "-1"}
     experiment = root.find("ssd:DefaultExperiment", ns)
@@ -278,7 +278,7 @@ def test_foreign_engine_with_its_own_names_and_units_runs_through_a_map(foreign_
     os.link(foreign_fmus["SupplierEngine"], tmp_path / "SupplierEngine.fmu")
     at = SYSTEMS["at"]
     lines = ['[at]', f'description = "{at.description}, the supplier\'s engine"',
-             'instances = [["engine", "SupplierEngine.fmu"], ["transmission", "ATGearbox"], '
+             'instances = [["engine", "SupplierEngine.fmu"], ["gearbox", "ATGearbox"], '
              '["vehicle", "Vehicle"]]',
              "connections = [" + ", ".join(f'["{a}", "{b}"]' for a, b in at.connections) + "]",
              f"throttle = {at.throttle}".replace("'", '"'), f"grade = {at.grade}".replace("'", '"'),
@@ -312,26 +312,26 @@ def at_with(connections=None, **changes):
 
 def test_missing_variable_is_named_with_the_fmu_and_what_it_has():
     message = check(at_with(map={"engine.tau_turbine": "tau"}))
-    assert ("connection engine.tau_turbine -> transmission.tau_in: EngineTC (instance 'engine') "
+    assert ("connection engine.tau_turbine -> gearbox.tau_in: EngineTC (instance 'engine') "
             "has no variable 'tau' (mapped from 'engine.tau_turbine'); its outputs: ") in message
     assert "tau_turbine" in message.split("its outputs: ")[1]
 
 
 def test_wrong_causality_is_named():
-    message = check(at_with([("engine.throttle", "transmission.tau_in")]))
-    assert ("connection engine.throttle -> transmission.tau_in: 'throttle' of EngineTC (instance "
+    message = check(at_with([("engine.throttle", "gearbox.tau_in")]))
+    assert ("connection engine.throttle -> gearbox.tau_in: 'throttle' of EngineTC (instance "
             "'engine') has causality 'input', expected output") in message
 
 
 def test_type_mismatch_is_named():
-    message = check(at_with([("transmission.gear", "vehicle.tau_prop")]))
-    assert ("connection transmission.gear -> vehicle.tau_prop: 'gear' of ATGearbox is Integer, "
+    message = check(at_with([("gearbox.gear", "vehicle.tau_prop")]))
+    assert ("connection gearbox.gear -> vehicle.tau_prop: 'gear' of ATGearbox is Integer, "
             "'tau_prop' of Vehicle is Real") in message
 
 
 def test_incompatible_units_are_refused():
-    message = check(at_with([("vehicle.v", "transmission.w_out")]))
-    assert ("connection vehicle.v -> transmission.w_out: 'v' of Vehicle to 'w_out' of ATGearbox: "
+    message = check(at_with([("vehicle.v", "gearbox.w_out")]))
+    assert ("connection vehicle.v -> gearbox.w_out: 'v' of Vehicle to 'w_out' of ATGearbox: "
             "'m/s' (m s-1) and 'rad/s' (s-1 rad) measure different quantities") in message
 
 
@@ -339,7 +339,7 @@ def test_incompatible_units_are_refused():
 def test_every_problem_is_reported_at_once(foreign_fmus):
     """A swapped engine that is not mapped, on top of a wrong connection: one error with a line
     for each problem, the controller's and the recorded signals' too."""
-    system = at_with(list(SYSTEMS["at"].connections) + [("vehicle.v", "transmission.w_out")])
+    system = at_with(list(SYSTEMS["at"].connections) + [("vehicle.v", "gearbox.w_out")])
     message = check(system.with_fmu("engine", foreign_fmus["SupplierEngine"]))
     lines = message.splitlines()
     assert lines[0] == f"{system.name}: 8 problems with the system's ports:"

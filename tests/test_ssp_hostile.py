@@ -90,7 +90,7 @@ def test_a_component_source_outside_the_archive_is_refused(archive, tmp_path, so
 
 def test_two_components_of_one_name_are_refused(archive, tmp_path):
     path = rewrite(archive, tmp_path / "twice.ssp",
-                   {"SystemStructure.ssd": lambda t: t.replace('name="transmission"', 'name="engine"', 1)})
+                   {"SystemStructure.ssd": lambda t: t.replace('name="gearbox"', 'name="engine"', 1)})
     refused(path, "two components are named 'engine'")
 
 

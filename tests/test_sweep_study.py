@@ -117,7 +117,7 @@ def test_grid_study_cases(study_file):
     # the paper's vehicle set (the scenario's), with the factor over its 2400 kg
     assert case.task.all_parameters["vehicle.chassis.m"] == 2900.0
     assert case.task.all_parameters["vehicle.chassis.Cd"] == 0.29
-    assert case.task.all_parameters["transmission.transmission.lockUpControl.lockUp"] is False
+    assert case.task.all_parameters["gearbox.transmission.lockUpControl.lockUp"] is False
     assert load(path, fmu_dir=FMU_DIR).cases[5].key == study.cases[5].key
     assert study.batch is None                       # cases per task: chosen as they run
     batched = study_file('systems = ["at", "cvt"]\nbatch = 5\n[factors]\nsurface = ["dry", "snow"]\n')
@@ -164,11 +164,11 @@ def test_vehicle_payload_and_lockup_factors_set_the_fmu_start_values(study_file,
         assert p["vehicle.chassis.Cd"] == (0.54 if hmmwv else 0.29)
         assert p["engine.engineTC.engine.T_rated"] == (393.0 if hmmwv else 320.0)
         assert p["vehicle.chassis.payload"] == f["payload"]       # not the hmmwv set's 200 kg
-        assert p["transmission.transmission.lockUpControl.lockUp"] is f["lockup"]
+        assert p["gearbox.transmission.lockUpControl.lockUp"] is f["lockup"]
         assert (case.task.scenario.vehicle, case.task.scenario.payload) == (f["vehicle"], f["payload"])
     cvt_only = {k for c in study.cases if c.system == "cvt" for k in c.task.all_parameters} - \
         {k for c in study.cases if c.system == "at" for k in c.task.all_parameters}
-    assert "transmission.transmission.ratioLogic.N_coast" in cvt_only    # the set's [cvt] section
+    assert "gearbox.transmission.ratioLogic.N_coast" in cvt_only    # the set's [cvt] section
 
     # a set file beside the study, and an FMU parameter factor over the set's value
     (tmp_path / "truck.toml").write_text('description = "a heavier chassis"\n[chassis]\nm = 5000.0\n'
