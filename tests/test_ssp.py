@@ -11,9 +11,10 @@ import zipfile
 
 import numpy as np
 import pytest
-from conftest import FMU_DIR, ROOT
+from conftest import FMU_DIR, ROOT, systems_with_old_gearbox_name
+from lxml import etree
 
-from cosim import libcosim, ssp, wiring
+from cosim import fmi3, libcosim, ssp, vehicles, wiring
 from cosim import scenario as scenarios
 from cosim.algorithm import CoSimulation
 from cosim.simulation import load_system
@@ -99,7 +100,6 @@ def test_validation_reports_what_is_wrong(exported, tmp_path):
 def test_exported_system_says_what_it_is(exported):
     """Connectors with causality, type and unit; the scenario's parameters bound; the stop time
     and the macro step (OSP's annotation, which libcosim reads)."""
-    from lxml import etree
     with zipfile.ZipFile(exported("at", 0.005)) as z:
         root = etree.fromstring(z.read("SystemStructure.ssd"))
         driver = etree.fromstring(z.read("resources/driver.ssv"))
@@ -182,6 +182,129 @@ def test_fmpy_runs_the_exported_system_within_its_coupling_error(exported, name)
         assert result["vehicle.v"].max() * 3.6 > 85.0      # the driver FMU drove it
     assert errors[0] < 1.0
     assert 1.7 < errors[0] / errors[1] < 2.3, errors
+
+
+# ---- names OMSimulator reads as they are ----
+# OMSimulator (OpenModelica's SSP master; src/OMSimulatorLib/ComponentFMUCS.cpp, and alike
+# ComponentFMUME.cpp, ComponentFMU3CS.cpp and ComponentFMU3ME.cpp, at 2940ef1) sets each value of
+# a parameter set bound to a component (setResourcesHelper1) under getValidCref(name): the name
+# without its first identifier where that identifier is the component's name ("add.P" => "P").
+# A variable of the FMU whose name begins with the component's name is then set as another
+# variable, which the FMU does not have: the instance `transmission` of the transmission FMUs,
+# whose variables are the Modelica component `transmission`'s, lost every parameter of its set
+# (`transmission.eta` became `eta`).  Connections are split at the first dot whatever it names
+# (System.cpp, Connection.cpp), so only the parameter sets are affected; the connector names
+# are checked too, as the names a tool would bind parameters to.
+
+FMU3_DIR = os.path.join(ROOT, "build", "fmus3")
+
+
+def omsimulator_name(component, name):
+    """The name OMSimulator's getValidCref sets a parameter `name` of the parameter set of
+    `component` under: without its first identifier (up to the first '.') where that is the
+    component's name and something follows it, else `name` itself."""
+    head, dot, tail = name.partition(".")
+    return tail if dot and tail and head == component else name
+
+
+def names_omsimulator_changes(path):
+    """(the number of names read, [(component, name, what OMSimulator makes of it)]) of the
+    connectors and the parameter sets' names (bound .ssv files and inline values) of every
+    component of the SSP archive `path`, listing those OMSimulator reads as another name."""
+    ns, read, changed = ssp.NS, 0, []
+    with zipfile.ZipFile(path) as z:
+        root = etree.fromstring(z.read(ssp.SSD))
+        for component in root.iterfind(".//ssd:Component", ns):
+            names = [c.get("name") for c in component.iterfind("ssd:Connectors/ssd:Connector", ns)]
+            for binding in component.iterfind("ssd:ParameterBindings/ssd:ParameterBinding", ns):
+                # a ParameterMapping would rename them before getValidCref: the export has none
+                assert binding.find("ssd:ParameterMapping", ns) is None
+                source = binding.get("source")
+                values = etree.fromstring(z.read(source)) if source else binding
+                names += [p.get("name") for p in values.iterfind(".//ssv:Parameter", ns)]
+            read += len(names)
+            changed += [(component.get("name"), n, omsimulator_name(component.get("name"), n))
+                        for n in names if omsimulator_name(component.get("name"), n) != n]
+    return read, changed
+
+
+def test_omsimulator_name_is_its_getvalidcref():
+    """The comment's examples in OMSimulator's source and the cases around them."""
+    assert omsimulator_name("add", "add.P") == "P"
+    assert omsimulator_name("chassis", "chassis.C.mChassis") == "C.mChassis"
+    assert omsimulator_name("add", "P") == "P"                        # inline: left alone
+    assert omsimulator_name("chassis", "C.mChassis") == "C.mChassis"
+    assert omsimulator_name("gearbox", "transmission.eta") == "transmission.eta"
+    assert omsimulator_name("transmission", "transmission.eta") == "eta"
+    assert omsimulator_name("engine", "engineTC.engine.T_rated") == "engineTC.engine.T_rated"
+
+
+@pytest.mark.parametrize("vehicle", ["paper", "hmmwv"])
+@pytest.mark.parametrize("fmu_dir", [FMU_DIR, FMU3_DIR], ids=["fmi2", "fmi3"])
+def test_omsimulator_reads_every_name_of_every_exported_archive_as_it_is(
+        fmu_dir, vehicle, tmp_path, capsys):
+    """Every archive `python -m cosim.ssp export --all` writes (each system, FMI 2.0 and 3.0
+    FMUs, each vehicle set bound): no connector and no name in a component's parameter set
+    has the component's name as its first identifier, so OMSimulator sets each parameter as
+    named.  The gearbox's set holds `transmission.eta`, the name that the instance
+    `transmission` lost (test_the_old_instance_name_is_what_omsimulator_changed)."""
+    if not os.path.exists(os.path.join(fmu_dir, "CVT.fmu")):
+        pytest.skip(f"{fmu_dir} missing: run `make fmus` first")
+    assert ssp.main(["export", "--all", "-o", str(tmp_path), "--vehicle", vehicle,
+                     "--fmu-dir", fmu_dir]) == 0, capsys.readouterr().err
+    archives = sorted(tmp_path.glob("*.ssp"))
+    assert [a.name for a in archives] == sorted(f"HMMWV-{name}.ssp" for name in SYSTEMS)
+    for archive in archives:
+        read, changed = names_omsimulator_changes(archive)
+        assert read > 10 and changed == [], archive.name
+    for name in ("at", "at4", "cvt"):
+        with zipfile.ZipFile(tmp_path / f"HMMWV-{name}.ssp") as z:
+            assert b'name="transmission.eta"' in z.read("resources/gearbox.ssv"), name
+
+
+def test_the_old_instance_name_is_what_omsimulator_changed(tmp_path):
+    """The check above finds what went wrong: exported from a system file that calls the
+    gearbox `transmission` (as ours did), with the hmmwv set, every parameter of that
+    component's set (2 of the AT's, 21 of the CVT's) and nothing else is read under another name."""
+    old = load_systems(systems_with_old_gearbox_name(tmp_path))
+    hmmwv = vehicles.load("hmmwv")
+    for name, count in (("at", 2), ("at4", None), ("cvt", 21)):
+        path = ssp.export(old[name], SHORT, str(tmp_path / f"{name}.ssp"),
+                          parameters=hmmwv.parameters(old[name], FMU_DIR))
+        with zipfile.ZipFile(path) as z:
+            bound = {p.get("name") for p in etree.fromstring(z.read("resources/transmission.ssv"))
+                     .iterfind(".//ssv:Parameter", ssp.NS)}
+        _, changed = names_omsimulator_changes(path)
+        assert {c for c, _, _ in changed} == {"transmission"}, name
+        # each bound parameter twice: as a connector and in the parameter set
+        assert sorted(n for _, n, _ in changed) == sorted(2 * list(bound)), name
+        assert count is None or len(bound) == count, (name, sorted(bound))
+        assert ("transmission", "transmission.eta", "eta") in changed
+
+
+@pytest.mark.parametrize("fmu_dir", [FMU_DIR, FMU3_DIR], ids=["fmi2", "fmi3"])
+def test_no_instance_is_named_like_the_first_identifier_of_its_fmus_variables(fmu_dir):
+    """Every instance of every system of cosim/data/systems.toml, and the driver the export
+    adds, against every variable of its FMU (its modelDescription.xml): the instance's name is
+    never the first dotted identifier of one, so no parameter a vehicle set, a study or a user
+    binds to it can be stripped by OMSimulator.  The transmission FMUs' variables begin with
+    `transmission` (their Modelica component), which the instance was called before."""
+    if not os.path.exists(os.path.join(fmu_dir, "CVT.fmu")):
+        pytest.skip(f"{fmu_dir} missing: run `make fmus` first")
+
+    def first_identifiers(stem):
+        variables = fmi3.read_description(os.path.join(fmu_dir, stem + ".fmu")).modelVariables
+        return {v.name.partition(".")[0] for v in variables if "." in v.name}
+
+    checked = set()
+    for name, system in SYSTEMS.items():
+        for instance, stem in list(system.instances) + [(ssp.DRIVER, ssp.DRIVER_FMU)]:
+            assert instance not in first_identifiers(stem), (name, instance, stem)
+            checked.add(stem)
+    assert checked == {"EngineTC", "ATGearbox", "AT4Gearbox", "CVT", "Vehicle", "VehicleAT",
+                       "VehicleAT4", "VehicleCVT", ssp.DRIVER_FMU}
+    for stem in ("ATGearbox", "AT4Gearbox", "CVT"):
+        assert "transmission" in first_identifiers(stem), stem
 
 
 # ---- import ----
