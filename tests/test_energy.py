@@ -135,6 +135,37 @@ def test_a_system_of_other_fmus_has_no_breakdown(tmp_path):
     assert energy.breakdown({"time": np.zeros(2)}) is None
 
 
+def test_each_fmus_role_is_found_from_its_energies_whatever_its_instance_is_called():
+    """Recorded energies (end less start) under any instance names: the terms are the
+    differences the module's docstring gives, the same under the names ours used to have; a
+    set of instances that is not one engine, one gearbox and one vehicle has no breakdown."""
+    rng = np.random.default_rng(18)
+    whats = {role: {what: float(rng.uniform(1e3, 1e6)) for what in outputs}
+             for role, outputs in (("engine", energy._ENGINE), ("gearbox", energy._GEARBOX),
+                                   ("vehicle", energy._VEHICLE))}
+
+    def recorded(names):
+        return {"time": np.array([0.0, 1.0]),
+                **{f"{energy.PREFIX}{names[role]}.{what}": np.array([1.0, 1.0 + value])
+                   for role, values in whats.items() for what, value in values.items()}}
+    ours = energy.breakdown(recorded({"engine": "engine", "gearbox": "gearbox", "vehicle": "vehicle"}))
+    for names in ({"engine": "engine", "gearbox": "transmission", "vehicle": "vehicle"},
+                  {"engine": "motor", "gearbox": "box", "vehicle": "car"}):
+        assert energy.breakdown(recorded(names)) == ours, names
+    e, box, road = (whats[role] for role in ("engine", "gearbox", "vehicle"))
+    terms = ours["terms"]
+    assert terms["transmission"] == pytest.approx(box["transmission_in"] - box["transmission_out"])
+    assert terms["coupling_engine"] == pytest.approx(e["turbine"] - box["transmission_in"])
+    assert terms["coupling_transmission"] == pytest.approx(box["transmission_out"] - road["prop"])
+    assert ours["fuel_J"] == pytest.approx(e["fuel"])
+    assert ours["residual_J"] == pytest.approx(e["fuel"] - sum(terms.values()))
+    base = recorded({"engine": "a", "gearbox": "b", "vehicle": "c"})
+    two_engines = dict(base, **{k.replace(".a.", ".d."): v for k, v in base.items() if ".a." in k})
+    assert energy.breakdown(two_engines) is None
+    assert energy.breakdown({k: v for k, v in base.items() if ".c." not in k}) is None
+
+
+@pytest.mark.slow
 def test_the_breakdown_does_not_depend_on_the_instances_names(tmp_path):
     """A user's system file that calls the gearbox `transmission` (ours did before it became
     `gearbox`) still runs, to the bit as ours, and gives the same breakdown: each FMU's role

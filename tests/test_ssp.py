@@ -4,6 +4,7 @@ the TOML system's numbers), FMUs of another producer swapped in, and the master'
 connection (variable, causality, type, unit) before a run."""
 import csv
 import dataclasses
+import functools
 import os
 import subprocess
 import sys
@@ -241,6 +242,7 @@ def test_omsimulator_name_is_its_getvalidcref():
     assert omsimulator_name("engine", "engineTC.engine.T_rated") == "engineTC.engine.T_rated"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("vehicle", ["paper", "hmmwv"])
 @pytest.mark.parametrize("fmu_dir", [FMU_DIR, FMU3_DIR], ids=["fmi2", "fmi3"])
 def test_omsimulator_reads_every_name_of_every_exported_archive_as_it_is(
@@ -294,6 +296,7 @@ def test_no_instance_is_named_like_the_first_identifier_of_its_fmus_variables(fm
     if not os.path.exists(os.path.join(fmu_dir, "CVT.fmu")):
         pytest.skip(f"{fmu_dir} missing: run `make fmus` first")
 
+    @functools.cache
     def first_identifiers(stem):
         variables = fmi3.read_description(os.path.join(fmu_dir, stem + ".fmu")).modelVariables
         return {v.name.partition(".")[0] for v in variables if "." in v.name}
