@@ -286,6 +286,24 @@ def test_the_old_instance_name_is_what_omsimulator_changed(tmp_path):
         assert ("transmission", "transmission.eta", "eta") in changed
 
 
+@pytest.mark.slow
+def test_an_archive_with_the_old_instance_name_still_runs_with_our_numbers(tmp_path):
+    """Only OMSimulator minds the name: an archive whose gearbox component is `transmission`
+    is valid, and our master runs it with the numbers of ours (the hmmwv set bound, the
+    signals to the bit; the power bonds' ports, recorded by name, under the old name)."""
+    old = load_systems(systems_with_old_gearbox_name(tmp_path))["cvt"]
+    hmmwv = vehicles.load("hmmwv")
+    archives = [ssp.export(system, SHORT, str(tmp_path / f"{tag}.ssp"),
+                           parameters=hmmwv.parameters(system, FMU_DIR))
+                for tag, system in (("ours", SYSTEMS["cvt"]), ("old", old))]
+    assert all(ssp.validate(path) == [] for path in archives)
+    ours, theirs = (CoSimulation(ssp.load(path), step=0.01).run(SHORT) for path in archives)
+    assert list(theirs) == [k.replace("gearbox.", "transmission.") for k in ours]
+    for signal, values in ours.items():
+        assert np.array_equal(theirs[signal.replace("gearbox.", "transmission.")], values,
+                              equal_nan=True), signal
+
+
 @pytest.mark.parametrize("fmu_dir", [FMU_DIR, FMU3_DIR], ids=["fmi2", "fmi3"])
 def test_no_instance_is_named_like_the_first_identifier_of_its_fmus_variables(fmu_dir):
     """Every instance of every system of cosim/data/systems.toml, and the driver the export
