@@ -269,10 +269,11 @@ def test_omsimulator_reads_every_name_of_every_exported_archive_as_it_is(
 def test_the_old_instance_name_is_what_omsimulator_changed(tmp_path):
     """The check above finds what went wrong: exported from a system file that calls the
     gearbox `transmission` (as ours did), with the hmmwv set, every parameter of that
-    component's set (2 of the AT's, 21 of the CVT's) and nothing else is read under another name."""
+    component's set (2 of the AT's, 13 of the AT4's, 21 of the CVT's) and nothing else is read
+    under another name."""
     old = load_systems(systems_with_old_gearbox_name(tmp_path))
     hmmwv = vehicles.load("hmmwv")
-    for name, count in (("at", 2), ("at4", None), ("cvt", 21)):
+    for name, count in (("at", 2), ("at4", 13), ("cvt", 21)):
         path = ssp.export(old[name], SHORT, str(tmp_path / f"{name}.ssp"),
                           parameters=hmmwv.parameters(old[name], FMU_DIR))
         with zipfile.ZipFile(path) as z:
@@ -282,7 +283,7 @@ def test_the_old_instance_name_is_what_omsimulator_changed(tmp_path):
         assert {c for c, _, _ in changed} == {"transmission"}, name
         # each bound parameter twice: as a connector and in the parameter set
         assert sorted(n for _, n, _ in changed) == sorted(2 * list(bound)), name
-        assert count is None or len(bound) == count, (name, sorted(bound))
+        assert len(bound) == count, (name, sorted(bound))
         assert ("transmission", "transmission.eta", "eta") in changed
 
 
