@@ -57,8 +57,13 @@ NS = {
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
     "hm": "urn:hmmwv-powertrain:master",
+    "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
 }
 OSP_ANNOTATION = "com.opensimulationplatform"      # libcosim's: the fixed-step algorithm
+# OMSimulator's: its fixed-step master and the step.  OMSimulator makes a system only of one
+# whose first annotation is this one (Model::getSystemType; without it the import fails,
+# "Unable to add System"), and takes the step from it, not from its command line.
+OMS_ANNOTATION = "org.openmodelica"
 MASTER_ANNOTATION = "org.hmmwv-powertrain.master"  # this project's: the master's roles
 # The schemas of each SSP version the master reads (one namespace for both): fmpy ships 1.0's;
 # 2.0's (what OMSimulator writes) are the Modelica Association's, tag v2.0 of ssp-standard.
@@ -300,6 +305,14 @@ def _ssd(system, scenario, step, components, connections, transforms, roles):
             _element(connection, "ssc:LinearTransformation", factor=_number(factor),
                      offset=_number(offset))
     annotations = _element(top, "ssd:Annotations")
+    oms = _element(_element(_element(annotations, "ssc:Annotation", type=OMS_ANNOTATION),
+                            "oms:Annotations"), "oms:SimulationInformation")
+    # the tolerance OMSimulator hands every FMU (fmi2SetupExperiment): the tightest the FMUs
+    # declare as their default, what each would integrate at in our master
+    declared = [c.description.defaultExperiment.tolerance for c in components.values()
+                if c.description.defaultExperiment and c.description.defaultExperiment.tolerance]
+    _element(oms, "oms:FixedStepMaster", description="oms-ma", stepSize=_number(float(step)),
+             relativeTolerance=_number(float(min(declared))) if declared else None)
     annotation = _element(annotations, "ssc:Annotation", type=MASTER_ANNOTATION)
     master = _element(annotation, "hm:Master", scenario=scenario.name)
     if DRIVER in components:

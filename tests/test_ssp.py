@@ -287,6 +287,23 @@ def test_the_old_instance_name_is_what_omsimulator_changed(tmp_path):
         assert ("transmission", "transmission.eta", "eta") in changed
 
 
+def test_the_systems_first_annotation_is_omsimulators_master_with_the_step(tmp_path):
+    """OMSimulator makes a system only of one whose first annotation is its own with a master
+    in it (Model::getSystemType; else "Unable to add System", every archive refused), and
+    takes the step from it: the export writes it first, with the archive's macro step and the
+    tightest tolerance the FMUs declare as their default (each project FMU's 1e-6), and our
+    master still reads its own annotation after it."""
+    path = ssp.export(SYSTEMS["cvt"], SHORT, str(tmp_path / "cvt.ssp"), step=0.02)
+    with zipfile.ZipFile(path) as z:
+        root = etree.fromstring(z.read(ssp.SSD))
+    first = root.find("ssd:System/ssd:Annotations/ssc:Annotation", ssp.NS)
+    assert first.get("type") == "org.openmodelica"
+    master, = first.findall("oms:Annotations/oms:SimulationInformation/oms:FixedStepMaster", ssp.NS)
+    assert master.attrib == {"description": "oms-ma", "stepSize": "0.02", "relativeTolerance": "1e-06"}
+    assert ssp.validate(path) == []
+    assert ssp.load(path).step == 0.02
+
+
 @pytest.mark.slow
 def test_an_archive_with_the_old_instance_name_still_runs_with_our_numbers(tmp_path):
     """Only OMSimulator minds the name: an archive whose gearbox component is `transmission`
