@@ -261,6 +261,26 @@ def test_a_function_output_sized_by_an_integer_argument(corpus_fmu, interface):
 
 
 @pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_a_subscript_of_parameters_is_fixed_at_translation(corpus_fmu, interface):
+    """Examples.InverseModel: `y = x[n]` with n the order that sizes x must be differentiated
+    (index 2); a subscript known only at run time cannot be, so a subscript of parameters is
+    evaluated when the model is translated and n becomes a constant of the FMU, as x's size
+    is: x[2] = sin t, y = cos t, x[1] = 1 - cos t."""
+    from fmpy import read_model_description, simulate_fmu
+    fmu = corpus_fmu("MslNeedsTests.ElementOfTheOrder")
+    r = simulate_fmu(fmu, fmi_type=interface, stop_time=2.0, output_interval=0.01,
+                     relative_tolerance=1e-8, output=["x[1]", "x[2]", "y"])
+    t = r["time"]
+    np.testing.assert_allclose(r["x[2]"], np.sin(t), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r["y"], np.cos(t), rtol=0, atol=1e-12)
+    # x[1] integrates sin t: the integrator's global error (Rosenbrock23 in CS: 1.9e-6 at
+    # rtol 1e-8, docs/integrators.md), far below the O(1) of a wrong element
+    np.testing.assert_allclose(r["x[1]"], 1 - np.cos(t), rtol=0, atol=1e-5)
+    n, = [v for v in read_model_description(fmu).modelVariables if v.name == "n"]
+    assert n.variability == "constant"
+
+
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
 def test_newton_finds_a_limiters_narrow_linear_region(corpus_fmu, interface):
     """The op-amp circuits of Electrical.Analog (IdealizedOpAmpLimited): at t = 0 Newton's
     first step lands in the upper limit, whose next step jumps across the 2 mV linear region

@@ -120,10 +120,16 @@ class Expressions:
             return None
         self.unsupported(f"subscript '{kind}'", ctx)
 
-    def model_subscript(self, s, ctx, node):
+    def model_subscript(self, s, ctx, node, of_variable=False):
         """A subscript outside functions: an int, a tuple of ints (a vector of indices, e.g.
         a range), None for `:`, or an Integer IR expression known only at run time.  Constants
-        are substituted; inside der() and pre() parameters too (ctx.static)."""
+        are substituted; inside der() and pre() parameters too (ctx.static), and in a
+        subscript of an array of variables (`of_variable`): which variable an equation holds
+        is its structure, fixed when the model is translated (`x[n]` with the `n` of
+        `Real x[n]`, an element index reduction may have to differentiate), so those
+        parameters become structural.  A subscript of a parameter array (`ratios[gear_start]`)
+        stays one of run time and its parameters tunable; so does one of a parameter computed
+        at initialization (fixed = false), not known at translation."""
         kind, body = tag(s)
         if kind == "Index":
             return int(body["value"])
@@ -135,7 +141,8 @@ class Expressions:
         if isinstance(value, arrays.Array):
             return tuple(int(self.known(x, ctx, node, "a vector of subscripts")) for x in value.items)
         value = fold(value)
-        if not isinstance(value, ir.Const) and (ctx.static or self._only_constants(value)):
+        if not isinstance(value, ir.Const) and (ctx.static or self._only_constants(value) or (
+                of_variable and self._only_parameters(value))):
             value = ir.Const(self.known(value, ctx, node, "the subscript"), ir.INTEGER)
         return int(value.value) if isinstance(value, ir.Const) else value
 
@@ -143,6 +150,15 @@ class Expressions:
         return all(isinstance(n, (ir.Const, ir.Op, ir.Call)) or (
             isinstance(n, ir.Ref) and n.name in self.variables
             and self.variables[n.name].variability == "constant") for n in ir.walk(e))
+
+    def _only_parameters(self, e) -> bool:
+        """Whether e is made of literals, constants and parameters known at translation."""
+        def known(var):
+            return var.variability == "constant" or (var.variability == "parameter"
+                                                     and var.fixed is not False)
+        return all(isinstance(n, (ir.Const, ir.Op, ir.Call)) or (
+            isinstance(n, ir.Ref) and n.name in self.variables and known(self.variables[n.name]))
+            for n in ir.walk(e))
 
     def expr_Literal(self, body, ctx, node):
         (kind, value), = body["value"].items()
@@ -523,7 +539,9 @@ class Expressions:
         whole = arrays.Array(shape, tuple(ir.Ref(e) for e in elements), ir.ArrayArg(name, shape))
         if not subscripts:
             return whole
-        subs = [self.model_subscript(s, ctx, node) for s in subscripts]
+        of_variable = bool(elements) and self.variables[elements[0]].variability not in (
+            "parameter", "constant")
+        subs = [self.model_subscript(s, ctx, node, of_variable) for s in subscripts]
         if len(subs) > len(shape):
             self.fail(f"{name} with {len(subs)} subscripts for {len(shape)} dimensions", ctx, node)
         subs += [None] * (len(shape) - len(subs))

@@ -187,4 +187,15 @@ package MslNeedsTests "Constructs that examples of the Modelica Standard Library
     y = pre(y) and (u < reference + bandwidth/2) or (u < reference - bandwidth/2);
   end OnOffFromItsPre;
 
+  model ElementOfTheOrder
+    "Blocks.Continuous.CriticalDamping in Examples.InverseModel: y = x[n] with n the order that sizes x; the inverse model differentiates that equation"
+    parameter Integer n = 2 "Order: the size of x";
+    Real x[n](start = {0, 0}, fixed = {true, false}) "Chain of integrators";
+    Real y "Input that makes the last element follow sin(time)";
+  equation
+    der(x[1]) = x[2];
+    der(x[2]) = y;
+    x[n] = sin(time);
+  end ElementOfTheOrder;
+
 end MslNeedsTests;
