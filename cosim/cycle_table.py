@@ -44,7 +44,8 @@ COLUMNS = ["cycle", "vehicle", "lockup", "transmission", "fuel_kg", "fuel_L_per_
            "lockup_time_share", "epa_violations", "epa_violations_power_limited",
            "epa_seconds_outside", "j2951_ER", "j2951_DR", "j2951_EER", "j2951_ASCR",
            "j2951_IWR", "j2951_RMSSE_kmh", "distance_km", "wall_time_s", "fuel_switches",
-           "fuel_switch_period_min_s", "energy_fuel_MJ"] + \
+           "fuel_switch_period_min_s", "fuel_resumes_pedal", "fuel_resumes_speed",
+           "energy_fuel_MJ"] + \
     [f"energy_{key}_MJ" for key, _ in energy.TERMS] + ["energy_closure"]
 
 
@@ -84,7 +85,7 @@ def run_table(cycle_names, vehicle_names, step, fmu_dir, out, progress=print) ->
                                  "transmission": transmission, **figures,
                                  "fuel_kg": summary["fuel_kg"], "shifts": summary["shifts"],
                                  "distance_km": summary["distance_km"], "wall_time_s": wall,
-                                 **fuel_switching(result),
+                                 **fuel_switching(result, resume_threshold(vehicle)),
                                  **energy_columns(checks["energy"])})
                     runs[transmission] = result
                     balances[transmission] = checks["energy"]
@@ -97,18 +98,37 @@ def run_table(cycle_names, vehicle_names, step, fmu_dir, out, progress=print) ->
     return rows
 
 
-def fuel_switching(result) -> dict:
+def resume_threshold(name: str) -> float | None:
+    """The throttle (0..1) above which vehicle set `name`'s engine counts a closed pedal as open
+    again (its engine.u_resume, else its engine.u_closed, the model's law without pedal
+    hysteresis); None for a set that sets neither (the paper's: no cut-off)."""
+    engine = vehicles.load(name).values.get("engine", {})
+    return engine.get("engine.u_resume", engine.get("engine.u_closed"))
+
+
+def fuel_switching(result, u_resume: float | None = None) -> dict:
     """{"fuel_switches": how often the fuel was cut or resumed (the recorded fuel rate falling
     to 0 or rising from it), "fuel_switch_period_min_s": the shortest time from a switch to the
     next one in the same direction (cut to cut, resumed to resumed), None with fewer than three
-    switches}: the fuel cut-off's hysteresis and dwell keep it above 1 s.
-    Raises KeyError for a result without "time" and "fuel_rate"."""
+    switches}: the fuel cut-off's hysteresis and dwell keep it above 1 s.  With the engine's
+    u_resume (throttle 0..1) also "fuel_resumes_pedal", the resumes the pedal made (the recorded
+    throttle, in %, above it over the step in which the fuel came back), and
+    "fuel_resumes_speed", the others (the pedal still counted as closed: the engine speed fell
+    below N_resume).
+    Raises KeyError for a result without "time" and "fuel_rate" (and "throttle" with
+    u_resume)."""
     t = np.asarray(result["time"])
     cut = np.asarray(result["fuel_rate"]) <= 0.0
-    switches = t[np.flatnonzero(np.diff(cut.astype(np.int8))) + 1]
+    changed = np.flatnonzero(np.diff(cut.astype(np.int8))) + 1
+    switches = t[changed]
     periods = switches[2:] - switches[:-2]
-    return {"fuel_switches": int(switches.size),
-            "fuel_switch_period_min_s": float(periods.min()) if periods.size else None}
+    out = {"fuel_switches": int(switches.size),
+           "fuel_switch_period_min_s": float(periods.min()) if periods.size else None}
+    if u_resume is not None:
+        resumed = changed[~cut[changed]]
+        pedal = int(np.count_nonzero(np.asarray(result["throttle"])[resumed] / 100.0 > u_resume))
+        out.update(fuel_resumes_pedal=pedal, fuel_resumes_speed=int(resumed.size) - pedal)
+    return out
 
 
 def energy_columns(balance) -> dict:

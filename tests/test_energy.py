@@ -13,7 +13,7 @@ from conftest import FMU_DIR, project_fmu
 from cosim import cycles, energy, vehicles
 from cosim import scenario as scenarios
 from cosim.algorithm import CoSimulation
-from cosim.cycle_table import TOLERANCE, fuel_switching, lockup_changes, set_lockup
+from cosim.cycle_table import TOLERANCE, fuel_switching, lockup_changes, resume_threshold, set_lockup
 from cosim.simulation import simulate
 from cosim.system import MasterError, load_systems
 
@@ -145,11 +145,34 @@ def test_every_cycle_run_closes_and_does_not_toggle_the_fuel(cycle, system, vehi
     result, checks = run(system, cycle, vehicle, lockup=lockup)
     assert checks["energy"]["closure"] < energy.CLOSURE_LIMIT, checks["energy"]
     assert math.isfinite(checks["energy"]["fuel_J"])
-    switching = fuel_switching(result)
+    switching = fuel_switching(result, resume_threshold(vehicle))
     if vehicle == "hmmwv":     # it cuts the fuel on every overrun; the paper's engine never does
         assert switching["fuel_switches"] > 10, switching
+        resumes = switching["fuel_resumes_pedal"] + switching["fuel_resumes_speed"]
+        assert resumes in (switching["fuel_switches"] // 2, (switching["fuel_switches"] + 1) // 2)
     if switching["fuel_switch_period_min_s"] is not None:
         assert switching["fuel_switch_period_min_s"] >= 1.0, switching
+
+
+def test_fuel_switching_counts_switches_periods_and_who_made_each_resume():
+    """A recorded fuel rate cut over 1.0-2.0 s, 3.0-3.5 s and 4.5-6.0 s (0.1 s samples): six
+    switches, the shortest same-direction period 1.5 s (resumed at 2.0 and 3.5 s, cut at 3.0 and
+    4.5 s).  The throttle over the step each resume came in: 5 % at 2.0 s, 1 % at 3.5 s, 0 at
+    6.0 s; with the hmmwv engine's u_resume (2 %) the pedal made one resume and the speed two
+    (1 % is still a closed pedal), with u_resume = u_closed (0.5 %, no pedal hysteresis) the
+    pedal two; without u_resume no resume is classified."""
+    t = np.round(np.arange(0, 7.05, 0.1), 10)
+    cut = ((t >= 1.0) & (t < 2.0)) | ((t >= 3.0) & (t < 3.5)) | ((t >= 4.5) & (t < 6.0))
+    throttle = np.where(np.isclose(t, 2.0), 5.0, np.where(np.isclose(t, 3.5), 1.0, 0.0))
+    result = {"time": t, "fuel_rate": np.where(cut, 0.0, 1e-3), "throttle": throttle}
+    assert resume_threshold("hmmwv") == 0.02 and resume_threshold("paper") is None
+    counted = fuel_switching(result, resume_threshold("hmmwv"))
+    assert counted["fuel_switches"] == 6
+    assert counted["fuel_switch_period_min_s"] == pytest.approx(1.5)
+    assert (counted["fuel_resumes_pedal"], counted["fuel_resumes_speed"]) == (1, 2)
+    no_hysteresis = fuel_switching(result, 0.005)
+    assert (no_hysteresis["fuel_resumes_pedal"], no_hysteresis["fuel_resumes_speed"]) == (2, 1)
+    assert set(fuel_switching(result)) == {"fuel_switches", "fuel_switch_period_min_s"}
 
 
 @pytest.mark.parametrize("tolerance", [0.0, 1.0, -1e-7])
