@@ -183,7 +183,9 @@ def test_overrun_cut_off_and_resume(probe_fmu):
     """hmmwv engine on the dynamometer, pedal closed from 2000 rpm: no fuel while the speed is
     above the resume speed (1000 rpm), the full motoring torque as brake torque; fuel again
     below it (the pedal is a torque demand, so a fuelled engine at closed pedal gives 0 N m), and
-    cut again above the cut-in speed once the fuel has been on for the set's T_recut."""
+    cut again above the cut-in speed once the fuel has been on for the set's T_recut, after this
+    resume the speed made as after one the pedal makes (without that dwell the converter pulls
+    the fuelled engine back above N_cut within 0.1-0.2 s: docs/hmmwv.md)."""
     start = {k: v for k, v in set_values("EngineTC", "hmmwv").items()}
     start = {k.replace("engineTC.", "", 1): v for k, v in start.items() if k.startswith("engineTC.engine.")}
     c = [start["engine.c_fr0"], start["engine.c_fr1"], start["engine.c_fr2"]]
@@ -198,8 +200,10 @@ def test_overrun_cut_off_and_resume(probe_fmu):
         assert fuel > 0 and abs(tau) < 1e-9
         tau, fuel = engine_point(probe, start, 0.0, 1100)         # between resume and cut-in
         assert fuel > 0                                           # speeds: still fuelled
-        tau, fuel = engine_point(probe, start, 0.0, 2000, hold=1.0)   # past N_cut again, pedal
-        assert fuel == 0.0      # closed: cut again, once T_recut (1 s) has passed since the resume
+        tau, fuel = engine_point(probe, start, 0.0, 2000, hold=0.2)   # past N_cut again, pedal
+        assert fuel > 0         # closed, 0.8 s after the resume the speed made: still fuelled
+        tau, fuel = engine_point(probe, start, 0.0, 2000, hold=1.0)
+        assert fuel == 0.0      # cut again, once T_recut (1 s) has passed since the resume
 
 
 def test_full_load_governor_caps_the_speed(probe_fmu):
