@@ -8,7 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from conftest import FMU_DIR, project_fmu
+from conftest import FMU_DIR, project_fmu, systems_with_old_gearbox_name
 
 from cosim import cycles, energy, vehicles
 from cosim import scenario as scenarios
@@ -40,6 +40,7 @@ def run(system, cycle, vehicle, duration=None, lockup=None, args=ARGS):
     return run.signals, run.checks
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("vehicle", ["paper", "hmmwv"])
 @pytest.mark.parametrize("system", ["at4", "at", "cvt", "at-monolithic"])
 def test_the_breakdown_of_a_short_run_closes(system, vehicle):
@@ -60,6 +61,7 @@ def test_the_breakdown_of_a_short_run_closes(system, vehicle):
     assert balance["terms"]["engine"] > 0.5 * balance["fuel_J"]   # a diesel, at part load
 
 
+@pytest.mark.slow
 def test_the_road_load_terms_are_the_closed_forms_of_the_speed():
     """Drag and rolling resistance of the hmmwv body, 1/2 rho Cd A v^3 and m g (Cr + Cr_v2 v^2)
     v (level road, above the 0.1 m/s the rolling resistance fades in over), integrated from
@@ -78,6 +80,7 @@ def test_the_road_load_terms_are_the_closed_forms_of_the_speed():
     assert terms["potential"] == 0.0
 
 
+@pytest.mark.slow
 def test_what_is_not_accounted_for_is_the_integrators_error():
     """The hmmwv 6-speed on 150 s of UDDS, converter locked: what the terms leave of the fuel
     energy sits in the engine FMU's own balance (fuel = its losses + turbine work + the crank's
@@ -93,6 +96,7 @@ def test_what_is_not_accounted_for_is_the_integrators_error():
         coarse["terms"]["coupling_engine"], rel=0.01)
 
 
+@pytest.mark.slow
 def test_the_couplings_terms():
     """The energy the coupling engine -> transmission creates or destroys, from the two FMUs'
     own integrals (hmmwv 6-speed, 150 s of UDDS). With the converter open it is a coupling
@@ -129,6 +133,54 @@ def test_a_system_of_other_fmus_has_no_breakdown(tmp_path):
     assert energy.recording(swapped, FMU_DIR) is swapped
     assert set(energy.recording(system, FMU_DIR).signals) > set(system.signals)
     assert energy.breakdown({"time": np.zeros(2)}) is None
+
+
+def test_each_fmus_role_is_found_from_its_energies_whatever_its_instance_is_called():
+    """Recorded energies (end less start) under any instance names: the terms are the
+    differences the module's docstring gives, the same under the names ours used to have; a
+    set of instances that is not one engine, one gearbox and one vehicle has no breakdown."""
+    rng = np.random.default_rng(18)
+    whats = {role: {what: float(rng.uniform(1e3, 1e6)) for what in outputs}
+             for role, outputs in (("engine", energy._ENGINE), ("gearbox", energy._GEARBOX),
+                                   ("vehicle", energy._VEHICLE))}
+
+    def recorded(names):
+        return {"time": np.array([0.0, 1.0]),
+                **{f"{energy.PREFIX}{names[role]}.{what}": np.array([1.0, 1.0 + value])
+                   for role, values in whats.items() for what, value in values.items()}}
+    ours = energy.breakdown(recorded({"engine": "engine", "gearbox": "gearbox", "vehicle": "vehicle"}))
+    for names in ({"engine": "engine", "gearbox": "transmission", "vehicle": "vehicle"},
+                  {"engine": "motor", "gearbox": "box", "vehicle": "car"}):
+        assert energy.breakdown(recorded(names)) == ours, names
+    e, box, road = (whats[role] for role in ("engine", "gearbox", "vehicle"))
+    terms = ours["terms"]
+    assert terms["transmission"] == pytest.approx(box["transmission_in"] - box["transmission_out"])
+    assert terms["coupling_engine"] == pytest.approx(e["turbine"] - box["transmission_in"])
+    assert terms["coupling_transmission"] == pytest.approx(box["transmission_out"] - road["prop"])
+    assert ours["fuel_J"] == pytest.approx(e["fuel"])
+    assert ours["residual_J"] == pytest.approx(e["fuel"] - sum(terms.values()))
+    base = recorded({"engine": "a", "gearbox": "b", "vehicle": "c"})
+    two_engines = dict(base, **{k.replace(".a.", ".d."): v for k, v in base.items() if ".a." in k})
+    assert energy.breakdown(two_engines) is None
+    assert energy.breakdown({k: v for k, v in base.items() if ".c." not in k}) is None
+
+
+@pytest.mark.slow
+def test_the_breakdown_does_not_depend_on_the_instances_names(tmp_path):
+    """A user's system file that calls the gearbox `transmission` (ours did before it became
+    `gearbox`) still runs, to the bit as ours, and gives the same breakdown: each FMU's role
+    is found from the energies it records, not from its instance's name."""
+    needs_fmus()
+    old = load_systems(systems_with_old_gearbox_name(tmp_path))["at"]
+    assert ("transmission", "ATGearbox") in old.instances
+    ours, theirs = (run(system, "udds", "hmmwv", duration=60.0) for system in ("at", old))
+    assert {k.replace("gearbox.", "transmission."): v for k, v in ours[0].items()}.keys() == \
+        theirs[0].keys()
+    for name, values in ours[0].items():
+        assert np.array_equal(values, theirs[0][name.replace("gearbox.", "transmission.")],
+                              equal_nan=True), name
+    assert ours[1]["energy"] is not None and theirs[1]["energy"] == ours[1]["energy"]
+    assert ours[1]["energy"]["terms"]["transmission"] > 0
 
 
 @pytest.mark.slow
