@@ -230,3 +230,17 @@ def pytest_terminal_summary(terminalreporter):
         terminalreporter.section(f"tests outside the slow tier that took over {CHECK_TIER_LIMIT_S:g} s")
         for duration, nodeid in sorted(_LONG_CHECK_TESTS, reverse=True):
             terminalreporter.write_line(f"{duration:6.2f} s  {nodeid}")
+
+
+def systems_with_old_gearbox_name(directory) -> str:
+    """The path of a copy of cosim/data/systems.toml, written into `directory`, whose gearbox
+    instance is called `transmission`, as ours was before it became `gearbox` (the name
+    OMSimulator does not strip: docs/interop.md): a user's file may still call it that."""
+    with open(os.path.join(ROOT, "cosim", "data", "systems.toml")) as f:
+        text = f.read()
+    old = text.replace('["gearbox", ', '["transmission", ').replace('"gearbox.', '"transmission.')
+    assert '"gearbox' not in old, "a use of the instance left unrenamed"
+    path = os.path.join(str(directory), "old-names.toml")
+    with open(path, "w") as f:
+        f.write(old)
+    return path

@@ -8,12 +8,12 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from conftest import FMU_DIR, project_fmu
+from conftest import FMU_DIR, project_fmu, systems_with_old_gearbox_name
 
 from cosim import cycles, energy, vehicles
 from cosim import scenario as scenarios
 from cosim.algorithm import CoSimulation
-from cosim.cycle_table import TOLERANCE, fuel_switching, lockup_changes, set_lockup
+from cosim.cycle_table import TOLERANCE, fuel_switching, lockup_changes, resume_threshold, set_lockup
 from cosim.simulation import simulate
 from cosim.system import MasterError, load_systems
 
@@ -135,6 +135,54 @@ def test_a_system_of_other_fmus_has_no_breakdown(tmp_path):
     assert energy.breakdown({"time": np.zeros(2)}) is None
 
 
+def test_each_fmus_role_is_found_from_its_energies_whatever_its_instance_is_called():
+    """Recorded energies (end less start) under any instance names: the terms are the
+    differences the module's docstring gives, the same under the names ours used to have; a
+    set of instances that is not one engine, one gearbox and one vehicle has no breakdown."""
+    rng = np.random.default_rng(18)
+    whats = {role: {what: float(rng.uniform(1e3, 1e6)) for what in outputs}
+             for role, outputs in (("engine", energy._ENGINE), ("gearbox", energy._GEARBOX),
+                                   ("vehicle", energy._VEHICLE))}
+
+    def recorded(names):
+        return {"time": np.array([0.0, 1.0]),
+                **{f"{energy.PREFIX}{names[role]}.{what}": np.array([1.0, 1.0 + value])
+                   for role, values in whats.items() for what, value in values.items()}}
+    ours = energy.breakdown(recorded({"engine": "engine", "gearbox": "gearbox", "vehicle": "vehicle"}))
+    for names in ({"engine": "engine", "gearbox": "transmission", "vehicle": "vehicle"},
+                  {"engine": "motor", "gearbox": "box", "vehicle": "car"}):
+        assert energy.breakdown(recorded(names)) == ours, names
+    e, box, road = (whats[role] for role in ("engine", "gearbox", "vehicle"))
+    terms = ours["terms"]
+    assert terms["transmission"] == pytest.approx(box["transmission_in"] - box["transmission_out"])
+    assert terms["coupling_engine"] == pytest.approx(e["turbine"] - box["transmission_in"])
+    assert terms["coupling_transmission"] == pytest.approx(box["transmission_out"] - road["prop"])
+    assert ours["fuel_J"] == pytest.approx(e["fuel"])
+    assert ours["residual_J"] == pytest.approx(e["fuel"] - sum(terms.values()))
+    base = recorded({"engine": "a", "gearbox": "b", "vehicle": "c"})
+    two_engines = dict(base, **{k.replace(".a.", ".d."): v for k, v in base.items() if ".a." in k})
+    assert energy.breakdown(two_engines) is None
+    assert energy.breakdown({k: v for k, v in base.items() if ".c." not in k}) is None
+
+
+@pytest.mark.slow
+def test_the_breakdown_does_not_depend_on_the_instances_names(tmp_path):
+    """A user's system file that calls the gearbox `transmission` (ours did before it became
+    `gearbox`) still runs, to the bit as ours, and gives the same breakdown: each FMU's role
+    is found from the energies it records, not from its instance's name."""
+    needs_fmus()
+    old = load_systems(systems_with_old_gearbox_name(tmp_path))["at"]
+    assert ("transmission", "ATGearbox") in old.instances
+    ours, theirs = (run(system, "udds", "hmmwv", duration=60.0) for system in ("at", old))
+    assert {k.replace("gearbox.", "transmission."): v for k, v in ours[0].items()}.keys() == \
+        theirs[0].keys()
+    for name, values in ours[0].items():
+        assert np.array_equal(values, theirs[0][name.replace("gearbox.", "transmission.")],
+                              equal_nan=True), name
+    assert ours[1]["energy"] is not None and theirs[1]["energy"] == ours[1]["energy"]
+    assert ours[1]["energy"]["terms"]["transmission"] > 0
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("lockup", [False, True], ids=["open", "lock-up"])
 @pytest.mark.parametrize("vehicle", ["paper", "hmmwv"])
@@ -149,11 +197,34 @@ def test_every_cycle_run_closes_and_does_not_toggle_the_fuel(cycle, system, vehi
     result, checks = run(system, cycle, vehicle, lockup=lockup)
     assert checks["energy"]["closure"] < energy.CLOSURE_LIMIT, checks["energy"]
     assert math.isfinite(checks["energy"]["fuel_J"])
-    switching = fuel_switching(result)
+    switching = fuel_switching(result, resume_threshold(vehicle))
     if vehicle == "hmmwv":     # it cuts the fuel on every overrun; the paper's engine never does
         assert switching["fuel_switches"] > 10, switching
+        resumes = switching["fuel_resumes_pedal"] + switching["fuel_resumes_speed"]
+        assert resumes in (switching["fuel_switches"] // 2, (switching["fuel_switches"] + 1) // 2)
     if switching["fuel_switch_period_min_s"] is not None:
         assert switching["fuel_switch_period_min_s"] >= 1.0, switching
+
+
+def test_fuel_switching_counts_switches_periods_and_who_made_each_resume():
+    """A recorded fuel rate cut over 1.0-2.0 s, 3.0-3.5 s and 4.5-6.0 s (0.1 s samples): six
+    switches, the shortest same-direction period 1.5 s (resumed at 2.0 and 3.5 s, cut at 3.0 and
+    4.5 s).  The throttle over the step each resume came in: 5 % at 2.0 s, 1 % at 3.5 s, 0 at
+    6.0 s; with the hmmwv engine's u_resume (2 %) the pedal made one resume and the speed two
+    (1 % is still a closed pedal), with u_resume = u_closed (0.5 %, no pedal hysteresis) the
+    pedal two; without u_resume no resume is classified."""
+    t = np.round(np.arange(0, 7.05, 0.1), 10)
+    cut = ((t >= 1.0) & (t < 2.0)) | ((t >= 3.0) & (t < 3.5)) | ((t >= 4.5) & (t < 6.0))
+    throttle = np.where(np.isclose(t, 2.0), 5.0, np.where(np.isclose(t, 3.5), 1.0, 0.0))
+    result = {"time": t, "fuel_rate": np.where(cut, 0.0, 1e-3), "throttle": throttle}
+    assert resume_threshold("hmmwv") == 0.02 and resume_threshold("paper") is None
+    counted = fuel_switching(result, resume_threshold("hmmwv"))
+    assert counted["fuel_switches"] == 6
+    assert counted["fuel_switch_period_min_s"] == pytest.approx(1.5)
+    assert (counted["fuel_resumes_pedal"], counted["fuel_resumes_speed"]) == (1, 2)
+    no_hysteresis = fuel_switching(result, 0.005)
+    assert (no_hysteresis["fuel_resumes_pedal"], no_hysteresis["fuel_resumes_speed"]) == (2, 1)
+    assert set(fuel_switching(result)) == {"fuel_switches", "fuel_switch_period_min_s"}
 
 
 @pytest.mark.parametrize("tolerance", [0.0, 1.0, -1e-7])

@@ -4,6 +4,7 @@ the TOML system's numbers), FMUs of another producer swapped in, and the master'
 connection (variable, causality, type, unit) before a run."""
 import csv
 import dataclasses
+import functools
 import os
 import subprocess
 import sys
@@ -11,9 +12,10 @@ import zipfile
 
 import numpy as np
 import pytest
-from conftest import FMU_DIR, ROOT
+from conftest import FMU_DIR, ROOT, systems_with_old_gearbox_name
+from lxml import etree
 
-from cosim import libcosim, ssp, wiring
+from cosim import fmi3, libcosim, ssp, vehicles, wiring
 from cosim import scenario as scenarios
 from cosim.algorithm import CoSimulation
 from cosim.simulation import load_system
@@ -99,7 +101,6 @@ def test_validation_reports_what_is_wrong(exported, tmp_path):
 def test_exported_system_says_what_it_is(exported):
     """Connectors with causality, type and unit; the scenario's parameters bound; the stop time
     and the macro step (OSP's annotation, which libcosim reads)."""
-    from lxml import etree
     with zipfile.ZipFile(exported("at", 0.005)) as z:
         root = etree.fromstring(z.read("SystemStructure.ssd"))
         driver = etree.fromstring(z.read("resources/driver.ssv"))
@@ -107,7 +108,7 @@ def test_exported_system_says_what_it_is(exported):
     engine = root.find("ssd:System/ssd:Elements/ssd:Component[@name='engine']", ns)
     w = engine.find("ssd:Connectors/ssd:Connector[@name='w_engine']", ns)
     assert w.get("kind") == "output" and w.find("ssc:Real", ns).get("unit") == "rad/s"
-    gear = root.find(".//ssd:Component[@name='transmission']//ssd:Connector[@name='gear']", ns)
+    gear = root.find(".//ssd:Component[@name='gearbox']//ssd:Connector[@name='gear']", ns)
     assert gear.find("ssc:Integer", ns) is not None
     assert root.find("ssd:Units/ssc:Unit[@name='rad/s']/ssc:BaseUnit", ns).attrib == {"rad": "1", "s": "-1"}
     experiment = root.find("ssd:DefaultExperiment", ns)
@@ -184,6 +185,167 @@ def test_fmpy_runs_the_exported_system_within_its_coupling_error(exported, name)
         assert result["vehicle.v"].max() * 3.6 > 85.0      # the driver FMU drove it
     assert errors[0] < 1.0
     assert 1.7 < errors[0] / errors[1] < 2.3, errors
+
+
+# ---- names OMSimulator reads as they are ----
+# OMSimulator (OpenModelica's SSP master; src/OMSimulatorLib/ComponentFMUCS.cpp, and alike
+# ComponentFMUME.cpp, ComponentFMU3CS.cpp and ComponentFMU3ME.cpp, at 2940ef1) sets each value of
+# a parameter set bound to a component (setResourcesHelper1) under getValidCref(name): the name
+# without its first identifier where that identifier is the component's name ("add.P" => "P").
+# A variable of the FMU whose name begins with the component's name is then set as another
+# variable, which the FMU does not have: the instance `transmission` of the transmission FMUs,
+# whose variables are the Modelica component `transmission`'s, lost every parameter of its set
+# (`transmission.eta` became `eta`).  Connections are split at the first dot whatever it names
+# (System.cpp, Connection.cpp), so only the parameter sets are affected; the connector names
+# are checked too, as the names a tool would bind parameters to.
+
+FMU3_DIR = os.path.join(ROOT, "build", "fmus3")
+
+
+def omsimulator_name(component, name):
+    """The name OMSimulator's getValidCref sets a parameter `name` of the parameter set of
+    `component` under: without its first identifier (up to the first '.') where that is the
+    component's name and something follows it, else `name` itself."""
+    head, dot, tail = name.partition(".")
+    return tail if dot and tail and head == component else name
+
+
+def names_omsimulator_changes(path):
+    """(the number of names read, [(component, name, what OMSimulator makes of it)]) of the
+    connectors and the parameter sets' names (bound .ssv files and inline values) of every
+    component of the SSP archive `path`, listing those OMSimulator reads as another name."""
+    ns, read, changed = ssp.NS, 0, []
+    with zipfile.ZipFile(path) as z:
+        root = etree.fromstring(z.read(ssp.SSD))
+        for component in root.iterfind(".//ssd:Component", ns):
+            names = [c.get("name") for c in component.iterfind("ssd:Connectors/ssd:Connector", ns)]
+            for binding in component.iterfind("ssd:ParameterBindings/ssd:ParameterBinding", ns):
+                # a ParameterMapping would rename them before getValidCref: the export has none
+                assert binding.find("ssd:ParameterMapping", ns) is None
+                source = binding.get("source")
+                values = etree.fromstring(z.read(source)) if source else binding
+                names += [p.get("name") for p in values.iterfind(".//ssv:Parameter", ns)]
+            read += len(names)
+            changed += [(component.get("name"), n, omsimulator_name(component.get("name"), n))
+                        for n in names if omsimulator_name(component.get("name"), n) != n]
+    return read, changed
+
+
+def test_omsimulator_name_is_its_getvalidcref():
+    """The comment's examples in OMSimulator's source and the cases around them."""
+    assert omsimulator_name("add", "add.P") == "P"
+    assert omsimulator_name("chassis", "chassis.C.mChassis") == "C.mChassis"
+    assert omsimulator_name("add", "P") == "P"                        # inline: left alone
+    assert omsimulator_name("chassis", "C.mChassis") == "C.mChassis"
+    assert omsimulator_name("gearbox", "transmission.eta") == "transmission.eta"
+    assert omsimulator_name("transmission", "transmission.eta") == "eta"
+    assert omsimulator_name("engine", "engineTC.engine.T_rated") == "engineTC.engine.T_rated"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("vehicle", ["paper", "hmmwv"])
+@pytest.mark.parametrize("fmu_dir", [FMU_DIR, FMU3_DIR], ids=["fmi2", "fmi3"])
+def test_omsimulator_reads_every_name_of_every_exported_archive_as_it_is(
+        fmu_dir, vehicle, tmp_path, capsys):
+    """Every archive `python -m cosim.ssp export --all` writes (each system, FMI 2.0 and 3.0
+    FMUs, each vehicle set bound): no connector and no name in a component's parameter set
+    has the component's name as its first identifier, so OMSimulator sets each parameter as
+    named.  The gearbox's set holds `transmission.eta`, the name that the instance
+    `transmission` lost (test_the_old_instance_name_is_what_omsimulator_changed)."""
+    if not os.path.exists(os.path.join(fmu_dir, "CVT.fmu")):
+        pytest.skip(f"{fmu_dir} missing: run `make fmus` first")
+    assert ssp.main(["export", "--all", "-o", str(tmp_path), "--vehicle", vehicle,
+                     "--fmu-dir", fmu_dir]) == 0, capsys.readouterr().err
+    archives = sorted(tmp_path.glob("*.ssp"))
+    assert [a.name for a in archives] == sorted(f"HMMWV-{name}.ssp" for name in SYSTEMS)
+    for archive in archives:
+        read, changed = names_omsimulator_changes(archive)
+        assert read > 10 and changed == [], archive.name
+    for name in ("at", "at4", "cvt"):
+        with zipfile.ZipFile(tmp_path / f"HMMWV-{name}.ssp") as z:
+            assert b'name="transmission.eta"' in z.read("resources/gearbox.ssv"), name
+
+
+def test_the_old_instance_name_is_what_omsimulator_changed(tmp_path):
+    """The check above finds what went wrong: exported from a system file that calls the
+    gearbox `transmission` (as ours did), with the hmmwv set, every parameter of that
+    component's set (2 of the AT's, 13 of the AT4's, 21 of the CVT's) and nothing else is read
+    under another name."""
+    old = load_systems(systems_with_old_gearbox_name(tmp_path))
+    hmmwv = vehicles.load("hmmwv")
+    for name, count in (("at", 2), ("at4", 13), ("cvt", 21)):
+        path = ssp.export(old[name], SHORT, str(tmp_path / f"{name}.ssp"),
+                          parameters=hmmwv.parameters(old[name], FMU_DIR))
+        with zipfile.ZipFile(path) as z:
+            bound = {p.get("name") for p in etree.fromstring(z.read("resources/transmission.ssv"))
+                     .iterfind(".//ssv:Parameter", ssp.NS)}
+        _, changed = names_omsimulator_changes(path)
+        assert {c for c, _, _ in changed} == {"transmission"}, name
+        # each bound parameter twice: as a connector and in the parameter set
+        assert sorted(n for _, n, _ in changed) == sorted(2 * list(bound)), name
+        assert len(bound) == count, (name, sorted(bound))
+        assert ("transmission", "transmission.eta", "eta") in changed
+
+
+def test_the_systems_first_annotation_is_omsimulators_master_with_the_step(tmp_path):
+    """OMSimulator makes a system only of one whose first annotation is its own with a master
+    in it (Model::getSystemType; else "Unable to add System", every archive refused), and
+    takes the step from it: the export writes it first, with the archive's macro step and the
+    tightest tolerance the FMUs declare as their default (each project FMU's 1e-6), and our
+    master still reads its own annotation after it."""
+    path = ssp.export(SYSTEMS["cvt"], SHORT, str(tmp_path / "cvt.ssp"), step=0.02)
+    with zipfile.ZipFile(path) as z:
+        root = etree.fromstring(z.read(ssp.SSD))
+    first = root.find("ssd:System/ssd:Annotations/ssc:Annotation", ssp.NS)
+    assert first.get("type") == "org.openmodelica"
+    master, = first.findall("oms:Annotations/oms:SimulationInformation/oms:FixedStepMaster", ssp.NS)
+    assert master.attrib == {"description": "oms-ma", "stepSize": "0.02", "relativeTolerance": "1e-06"}
+    assert ssp.validate(path) == []
+    assert ssp.load(path).step == 0.02
+
+
+@pytest.mark.slow
+def test_an_archive_with_the_old_instance_name_still_runs_with_our_numbers(tmp_path):
+    """Only OMSimulator minds the name: an archive whose gearbox component is `transmission`
+    is valid, and our master runs it with the numbers of ours (the hmmwv set bound, the
+    signals to the bit; the power bonds' ports, recorded by name, under the old name)."""
+    old = load_systems(systems_with_old_gearbox_name(tmp_path))["cvt"]
+    hmmwv = vehicles.load("hmmwv")
+    archives = [ssp.export(system, SHORT, str(tmp_path / f"{tag}.ssp"),
+                           parameters=hmmwv.parameters(system, FMU_DIR))
+                for tag, system in (("ours", SYSTEMS["cvt"]), ("old", old))]
+    assert all(ssp.validate(path) == [] for path in archives)
+    ours, theirs = (CoSimulation(ssp.load(path), step=0.01).run(SHORT) for path in archives)
+    assert list(theirs) == [k.replace("gearbox.", "transmission.") for k in ours]
+    for signal, values in ours.items():
+        assert np.array_equal(theirs[signal.replace("gearbox.", "transmission.")], values,
+                              equal_nan=True), signal
+
+
+@pytest.mark.parametrize("fmu_dir", [FMU_DIR, FMU3_DIR], ids=["fmi2", "fmi3"])
+def test_no_instance_is_named_like_the_first_identifier_of_its_fmus_variables(fmu_dir):
+    """Every instance of every system of cosim/data/systems.toml, and the driver the export
+    adds, against every variable of its FMU (its modelDescription.xml): the instance's name is
+    never the first dotted identifier of one, so no parameter a vehicle set, a study or a user
+    binds to it can be stripped by OMSimulator.  The transmission FMUs' variables begin with
+    `transmission` (their Modelica component), which the instance was called before."""
+    if not os.path.exists(os.path.join(fmu_dir, "CVT.fmu")):
+        pytest.skip(f"{fmu_dir} missing: run `make fmus` first")
+
+    @functools.cache
+    def first_identifiers(stem):
+        variables = fmi3.read_description(os.path.join(fmu_dir, stem + ".fmu")).modelVariables
+        return {v.name.partition(".")[0] for v in variables if "." in v.name}
+
+    checked = set()
+    for name, system in SYSTEMS.items():
+        for instance, stem in list(system.instances) + [(ssp.DRIVER, ssp.DRIVER_FMU)]:
+            assert instance not in first_identifiers(stem), (name, instance, stem)
+            checked.add(stem)
+    assert checked == {"EngineTC", "ATGearbox", "AT4Gearbox", "CVT", "Vehicle", "VehicleAT",
+                       "VehicleAT4", "VehicleCVT", ssp.DRIVER_FMU}
+    for stem in ("ATGearbox", "AT4Gearbox", "CVT"):
+        assert "transmission" in first_identifiers(stem), stem
 
 
 # ---- import ----
@@ -280,7 +442,7 @@ def test_foreign_engine_with_its_own_names_and_units_runs_through_a_map(foreign_
     os.link(foreign_fmus["SupplierEngine"], tmp_path / "SupplierEngine.fmu")
     at = SYSTEMS["at"]
     lines = ['[at]', f'description = "{at.description}, the supplier\'s engine"',
-             'instances = [["engine", "SupplierEngine.fmu"], ["transmission", "ATGearbox"], '
+             'instances = [["engine", "SupplierEngine.fmu"], ["gearbox", "ATGearbox"], '
              '["vehicle", "Vehicle"]]',
              "connections = [" + ", ".join(f'["{a}", "{b}"]' for a, b in at.connections) + "]",
              f"throttle = {at.throttle}".replace("'", '"'), f"grade = {at.grade}".replace("'", '"'),
@@ -314,26 +476,26 @@ def at_with(connections=None, **changes):
 
 def test_missing_variable_is_named_with_the_fmu_and_what_it_has():
     message = check(at_with(map={"engine.tau_turbine": "tau"}))
-    assert ("connection engine.tau_turbine -> transmission.tau_in: EngineTC (instance 'engine') "
+    assert ("connection engine.tau_turbine -> gearbox.tau_in: EngineTC (instance 'engine') "
             "has no variable 'tau' (mapped from 'engine.tau_turbine'); its outputs: ") in message
     assert "tau_turbine" in message.split("its outputs: ")[1]
 
 
 def test_wrong_causality_is_named():
-    message = check(at_with([("engine.throttle", "transmission.tau_in")]))
-    assert ("connection engine.throttle -> transmission.tau_in: 'throttle' of EngineTC (instance "
+    message = check(at_with([("engine.throttle", "gearbox.tau_in")]))
+    assert ("connection engine.throttle -> gearbox.tau_in: 'throttle' of EngineTC (instance "
             "'engine') has causality 'input', expected output") in message
 
 
 def test_type_mismatch_is_named():
-    message = check(at_with([("transmission.gear", "vehicle.tau_prop")]))
-    assert ("connection transmission.gear -> vehicle.tau_prop: 'gear' of ATGearbox is Integer, "
+    message = check(at_with([("gearbox.gear", "vehicle.tau_prop")]))
+    assert ("connection gearbox.gear -> vehicle.tau_prop: 'gear' of ATGearbox is Integer, "
             "'tau_prop' of Vehicle is Real") in message
 
 
 def test_incompatible_units_are_refused():
-    message = check(at_with([("vehicle.v", "transmission.w_out")]))
-    assert ("connection vehicle.v -> transmission.w_out: 'v' of Vehicle to 'w_out' of ATGearbox: "
+    message = check(at_with([("vehicle.v", "gearbox.w_out")]))
+    assert ("connection vehicle.v -> gearbox.w_out: 'v' of Vehicle to 'w_out' of ATGearbox: "
             "'m/s' (m s-1) and 'rad/s' (s-1 rad) measure different quantities") in message
 
 
@@ -341,7 +503,7 @@ def test_incompatible_units_are_refused():
 def test_every_problem_is_reported_at_once(foreign_fmus):
     """A swapped engine that is not mapped, on top of a wrong connection: one error with a line
     for each problem, the controller's and the recorded signals' too."""
-    system = at_with(list(SYSTEMS["at"].connections) + [("vehicle.v", "transmission.w_out")])
+    system = at_with(list(SYSTEMS["at"].connections) + [("vehicle.v", "gearbox.w_out")])
     message = check(system.with_fmu("engine", foreign_fmus["SupplierEngine"]))
     lines = message.splitlines()
     assert lines[0] == f"{system.name}: 8 problems with the system's ports:"
