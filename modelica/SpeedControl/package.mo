@@ -91,6 +91,6 @@ speed without integrating, as the master's controller gives it for the initial e
 <p>The driver of the paper's speed-control test (Figure 14, Table 7) as a Modelica model, so
 that the exporter (<code>fmus/</code>) builds it as an FMU (<code>build/fmus/SpeedController.fmu</code>)
 and an exported system (SSP, <code>cosim/ssp.py</code>) carries its controller with it. The
-co-simulation master (<code>cosim/master.py</code>) runs the same controller in Python.</p>
+co-simulation master runs the same controller in Python (<code>cosim/controller.py</code>).</p>
 </html>"));
 end SpeedControl;
