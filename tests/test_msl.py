@@ -269,13 +269,13 @@ def test_a_subscript_of_parameters_is_fixed_at_translation(corpus_fmu, interface
     from fmpy import read_model_description, simulate_fmu
     fmu = corpus_fmu("MslNeedsTests.ElementOfTheOrder")
     r = simulate_fmu(fmu, fmi_type=interface, stop_time=2.0, output_interval=0.01,
-                     relative_tolerance=1e-8, output=["x[1]", "x[2]", "y"])
+                     relative_tolerance=1e-10, output=["x[1]", "x[2]", "y"])
     t = r["time"]
     np.testing.assert_allclose(r["x[2]"], np.sin(t), rtol=0, atol=1e-12)
     np.testing.assert_allclose(r["y"], np.cos(t), rtol=0, atol=1e-12)
-    # x[1] integrates sin t: the integrator's global error (Rosenbrock23 in CS: 1.9e-6 at
-    # rtol 1e-8, docs/integrators.md), far below the O(1) of a wrong element
-    np.testing.assert_allclose(r["x[1]"], 1 - np.cos(t), rtol=0, atol=1e-5)
+    # x[1] integrates sin t: the integrator's global error (Rosenbrock23 in CS: 1.1e-7 at
+    # rtol 1e-10, CVode 3.9e-9), far below the O(1) of a wrong element
+    np.testing.assert_allclose(r["x[1]"], 1 - np.cos(t), rtol=0, atol=1e-6)
     n, = [v for v in read_model_description(fmu).modelVariables if v.name == "n"]
     assert n.variability == "constant"
 
