@@ -1414,6 +1414,37 @@ fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal
 
 /* ---- Co-Simulation ---- */
 
+/* Checks the arguments of fmi2SetRealInputDerivatives and fmi2GetRealOutputDerivatives: the
+ * pointers, every value reference a Real of one of `kinds` (`what` names them in the message)
+ * and every order 1 (`why` says why not another).  Returns fmi2Error, logged, or fmi2OK. */
+static fmi2Status check_derivative_arguments(ModelInstance *m, const char *function,
+                                             const fmi2ValueReference vr[], size_t nvr,
+                                             const fmi2Integer order[], const void *value,
+                                             const char *kinds, const char *what,
+                                             const char *why) {
+    if (nvr > 0 && (null_argument(m, function, "vr[]", vr) ||
+                    null_argument(m, function, "order[]", order) ||
+                    null_argument(m, function, "value[]", value)))
+        return fmi2Error;
+    for (size_t k = 0; k < nvr; k++) {
+        if (vr[k] >= MODEL.n_reals || !strchr(kinds, MODEL.real_kinds[vr[k]])) {
+            log_message(m, fmi2Error, LOG_STATUS_ERROR,
+                        "%s: value reference %u%s%s%s is not a Real %s", function,
+                        shown_vr(m, MODEL.real_kinds, vr[k]), vr[k] < MODEL.n_reals ? " (" : "",
+                        vr[k] < MODEL.n_reals ? MODEL.real_names[vr[k]] : "",
+                        vr[k] < MODEL.n_reals ? ")" : "", what);
+            return fmi2Error;
+        }
+        if (order[k] != 1) {
+            log_message(m, fmi2Error, LOG_STATUS_ERROR,
+                        "%s: derivative of order %d of %s refused: %s", function, (int)order[k],
+                        MODEL.real_names[vr[k]], why);
+            return fmi2Error;
+        }
+    }
+    return fmi2OK;
+}
+
 /* First-order input derivatives (canInterpolateInputs): from the current time on, input vr[k]
  * is its value now plus value[k] * (t - now) at every evaluation of the integration, until
  * fmi2SetReal sets it again (then it is held) or this function gives it another slope (from
@@ -1422,27 +1453,10 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
                                        const fmi2Integer order[], const fmi2Real value[]) {
     CHECK("fmi2SetRealInputDerivatives",
           STATE_INSTANTIATED | STATE_INITIALIZATION_MODE | STATE_STEP_COMPLETE, fmi2CoSimulation);
-    if (nvr > 0 && (null_argument(m, "fmi2SetRealInputDerivatives", "vr[]", vr) ||
-                    null_argument(m, "fmi2SetRealInputDerivatives", "order[]", order) ||
-                    null_argument(m, "fmi2SetRealInputDerivatives", "value[]", value)))
+    if (check_derivative_arguments(m, "fmi2SetRealInputDerivatives", vr, nvr, order, value, "i",
+                                   "input", "the FMU interpolates its inputs to first order only"))
         return fmi2Error;
     for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= MODEL.n_reals || MODEL.real_kinds[vr[k]] != 'i') {
-            log_message(m, fmi2Error, LOG_STATUS_ERROR,
-                        "fmi2SetRealInputDerivatives: value reference %u%s%s%s is not a Real "
-                        "input", shown_vr(m, MODEL.real_kinds, vr[k]),
-                        vr[k] < MODEL.n_reals ? " (" : "",
-                        vr[k] < MODEL.n_reals ? MODEL.real_names[vr[k]] : "",
-                        vr[k] < MODEL.n_reals ? ")" : "");
-            return fmi2Error;
-        }
-        if (order[k] != 1) {
-            log_message(m, fmi2Error, LOG_STATUS_ERROR,
-                        "fmi2SetRealInputDerivatives: derivative of order %d of %s refused: "
-                        "the FMU interpolates its inputs to first order only",
-                        (int)order[k], MODEL.real_names[vr[k]]);
-            return fmi2Error;
-        }
         if (!isfinite(value[k])) {
             log_message(m, fmi2Error, LOG_STATUS_ERROR,
                         "fmi2SetRealInputDerivatives: the derivative of %s = %g is not finite",
@@ -1481,28 +1495,10 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
                     "0)%s%s", why ? ": " : "", why ? why : "");
         return fmi2Error;
     }
-    if (nvr > 0 && (null_argument(m, "fmi2GetRealOutputDerivatives", "vr[]", vr) ||
-                    null_argument(m, "fmi2GetRealOutputDerivatives", "order[]", order) ||
-                    null_argument(m, "fmi2GetRealOutputDerivatives", "value[]", value)))
+    /* an output, or a state (an output state is a state to the runtime) */
+    if (check_derivative_arguments(m, "fmi2GetRealOutputDerivatives", vr, nvr, order, value, "os",
+                                   "output", "maxOutputDerivativeOrder = 1"))
         return fmi2Error;
-    for (size_t k = 0; k < nvr; k++) {
-        /* an output, or a state (an output state is a state to the runtime) */
-        if (vr[k] >= MODEL.n_reals || !strchr("os", MODEL.real_kinds[vr[k]])) {
-            log_message(m, fmi2Error, LOG_STATUS_ERROR,
-                        "fmi2GetRealOutputDerivatives: value reference %u%s%s%s is not a Real "
-                        "output", shown_vr(m, MODEL.real_kinds, vr[k]),
-                        vr[k] < MODEL.n_reals ? " (" : "",
-                        vr[k] < MODEL.n_reals ? MODEL.real_names[vr[k]] : "",
-                        vr[k] < MODEL.n_reals ? ")" : "");
-            return fmi2Error;
-        }
-        if (order[k] != 1) {
-            log_message(m, fmi2Error, LOG_STATUS_ERROR,
-                        "fmi2GetRealOutputDerivatives: derivative of order %d of %s refused: "
-                        "maxOutputDerivativeOrder = 1", (int)order[k], MODEL.real_names[vr[k]]);
-            return fmi2Error;
-        }
-    }
     fmi2Status status = update(m, "fmi2GetRealOutputDerivatives");
     if (status != fmi2OK) return status;
     double *dv = directional_seeds(m, "fmi2GetRealOutputDerivatives");
