@@ -147,7 +147,7 @@ lint: venv
 	$(VENV)/bin/ruff check .
 
 # Every test, on every core (what CI runs); `make check` leaves out the slow tier (pyproject.toml).
-PYTEST := $(PY) -m pytest -q -n auto --durations=15
+PYTEST := $(PY) -m pytest -q -n auto --dist loadgroup --durations=15
 test: lint fmus loop
 	$(PYTEST) tests
 

@@ -178,6 +178,57 @@ def full_throttle():
     return run
 
 
+# The runs of `make cycles` (whole cycles at cosim/cycle_table.py's step and tolerance) that
+# several test files check: each is made once per test process, and each test that checks one
+# is put in its run's xdist group (cycle_run_params), so that under `--dist loadgroup` (make
+# test) all of a run's checks land in the process that made it.  The signals the checks read
+# are kept (11 MB for a WLTC), not the run's every signal.
+CYCLE_RUN_SIGNALS = ("time", "v", "x", "throttle", "brake", "fuel_mass", "fuel_rate")
+
+
+def cycle_run_params(runs):
+    """pytest.param(cycle, system, vehicle, lockup) of each run of `runs` (lockup None: the
+    set's own), in the xdist group of its run and with its id as cycle-system-vehicle[-open or
+    -lock-up]."""
+    def run_id(cycle, system, vehicle, lockup):
+        return "-".join([cycle, system, vehicle] + ([] if lockup is None else
+                                                    ["lock-up" if lockup else "open"]))
+    return [pytest.param(*run, id=run_id(*run),
+                         marks=pytest.mark.xdist_group(f"cycle-run-{_cycle_run_key(*run)}"))
+            for run in runs]
+
+
+def _cycle_run_key(cycle, system, vehicle, lockup):
+    from cosim.cycle_table import set_lockup
+    return "-".join([cycle, system, vehicle, "lock-up" if lockup or (
+        lockup is None and set_lockup(vehicle)) else "open"])
+
+
+@pytest.fixture(scope="session")
+def cycle_run():
+    """run(cycle, system, vehicle, lockup=None) -> the cosim.simulation.SimulationResult of the
+    whole cycle as make cycles runs it (lockup None: the vehicle set's own setting), with the
+    signals of CYCLE_RUN_SIGNALS; made once per test process."""
+    from cosim import scenario as scenarios
+    from cosim.cycle_table import TOLERANCE, lockup_changes, set_lockup
+    from cosim.simulation import simulate
+    runs = {}
+
+    def run(cycle, system, vehicle, lockup=None):
+        key = _cycle_run_key(cycle, system, vehicle, lockup)
+        if key not in runs:
+            for stem in ("EngineTC", "ATGearbox", "AT4Gearbox", "CVT", "Vehicle"):
+                project_fmu(stem)
+            on = set_lockup(vehicle) if lockup is None else lockup
+            result = simulate(system, scenarios.load(cycle).with_changes(vehicle=vehicle),
+                              step=0.01, order="gauss-seidel", fmu_dir=FMU_DIR,
+                              tolerance=TOLERANCE, changes=lockup_changes(on))
+            result.signals = {name: result.signals[name] for name in CYCLE_RUN_SIGNALS}
+            runs[key] = result
+        return runs[key]
+    return run
+
+
 def run_with_read_only(directory, command, **kwargs):
     """subprocess.run(command, capture_output=True, text=True) with `directory` read-only to
     it: mode 0555 for an ordinary user; for root, who may write there anyway, a read-only bind

@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import FMU_DIR, ROOT, project_fmu
+from conftest import FMU_DIR, ROOT, cycle_run_params, project_fmu
 
 from cosim import cycles
 from cosim import scenario as scenarios
@@ -30,30 +30,15 @@ def cycle_scenario(tmp_path, text, name="run"):
     return scenarios.load(str(path))
 
 
-@pytest.fixture(scope="session")
-def cycle_run():
-    """run(cycle, transmission, vehicle) -> (result, figures) of a whole cycle, run once."""
-    runs = {}
-
-    def run(cycle, transmission, vehicle):
-        key = (cycle, transmission, vehicle)
-        if key not in runs:
-            needs_fmus()
-            sc = scenarios.load(cycle).with_changes(vehicle=vehicle)
-            run = simulate(transmission, sc, **OPTIONS)
-            result, checks, figures = run.signals, run.checks, run.cycle_figures
-            assert checks["passed"], checks["failures"]
-            runs[key] = (result, figures)
-        return runs[key]
-    return run
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("vehicle", ["paper", "hmmwv"])
-@pytest.mark.parametrize("transmission", ["at", "cvt"])
-@pytest.mark.parametrize("cycle", cycles.available())
-def test_the_driver_keeps_the_epa_tolerance(cycle_run, cycle, transmission, vehicle):
-    result, figures = cycle_run(cycle, transmission, vehicle)
+@pytest.mark.parametrize("cycle,transmission,vehicle,lockup", cycle_run_params(
+    (cycle, transmission, vehicle, None) for cycle in cycles.available()
+    for transmission in ("at", "cvt") for vehicle in ("paper", "hmmwv")))
+def test_the_driver_keeps_the_epa_tolerance(cycle_run, cycle, transmission, vehicle, lockup):
+    """Each cycle run of make cycles with the vehicle set's own lock-up setting."""
+    run = cycle_run(cycle, transmission, vehicle, lockup)
+    assert run.checks["passed"], run.checks["failures"]
+    result, figures = run.signals, run.cycle_figures
     # an excursion is only allowed below the trace at full throttle (40 CFR 86.115(c)): the
     # vehicle's power, not the driver, falls short there (the README lists where)
     assert figures["epa_violations"] == figures["epa_violations_power_limited"], \

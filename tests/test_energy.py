@@ -8,7 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from conftest import FMU_DIR, project_fmu, systems_with_old_gearbox_name
+from conftest import FMU_DIR, cycle_run_params, project_fmu, systems_with_old_gearbox_name
 
 from cosim import cycles, energy, vehicles
 from cosim import scenario as scenarios
@@ -184,17 +184,16 @@ def test_the_breakdown_does_not_depend_on_the_instances_names(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("lockup", [False, True], ids=["open", "lock-up"])
-@pytest.mark.parametrize("vehicle", ["paper", "hmmwv"])
-@pytest.mark.parametrize("system", ["at4", "at", "cvt"])
-@pytest.mark.parametrize("cycle", cycles.available())
-def test_every_cycle_run_closes_and_does_not_toggle_the_fuel(cycle, system, vehicle, lockup):
+@pytest.mark.parametrize("cycle,system,vehicle,lockup", cycle_run_params(
+    (cycle, system, vehicle, lockup) for cycle in cycles.available() for system in ("at4", "at", "cvt")
+    for vehicle in ("paper", "hmmwv") for lockup in (False, True)))
+def test_every_cycle_run_closes_and_does_not_toggle_the_fuel(cycle_run, cycle, system, vehicle, lockup):
     """Every run of make cycles (each cycle, set, transmission and lock-up setting): fuel less
     all terms below 1e-6 of the fuel energy, and no cut-resume-cut or resume-cut-resume of the
     fuel within 1 s (the fuel cut-off's hysteresis and dwell; the hmmwv set used to switch it
     every 2-6 macro steps)."""
-    needs_fmus()
-    result, checks = run(system, cycle, vehicle, lockup=lockup)
+    run = cycle_run(cycle, system, vehicle, lockup)
+    result, checks = run.signals, run.checks
     assert checks["energy"]["closure"] < energy.CLOSURE_LIMIT, checks["energy"]
     assert math.isfinite(checks["energy"]["fuel_J"])
     switching = fuel_switching(result, resume_threshold(vehicle))

@@ -8,21 +8,15 @@ m g (Cr + Cr_v2 v^2) + 1/2 rho Cd A v^2 (cosim/data/vehicles/hmmwv.toml), the sa
 speed-squared rolling term is folded into FASTSim's drag coefficient:
 Cd' = (1/2 rho Cd A + m g Cr_v2) / (1/2 rho_FASTSim A).  FASTSim follows the schedule exactly
 on a 1 s grid, the co-simulation follows it with the cycle driver within the EPA tolerance."""
-from types import SimpleNamespace
-
 import numpy as np
 import pytest
 import yaml
-from conftest import FMU_DIR, project_fmu
+from conftest import cycle_run_params
 
-from cosim import scenario as scenarios
 from cosim import vehicles
-from cosim.cycle_table import TOLERANCE, lockup_changes, set_lockup
-from cosim.simulation import simulate
 
 RHO, G = 1.23, 9.81       # the Vehicle FMU's air density and gravity
 RPM = np.pi / 30
-ARGS = SimpleNamespace(fmu_dir=FMU_DIR, step=0.01, order="gauss-seidel", tolerance=TOLERANCE)
 CYCLES = {"udds": "udds.csv", "hwfet": "hwfet.csv"}     # ours: FASTSim's resources
 
 
@@ -76,14 +70,11 @@ def fastsim_road_load(cycle: str) -> float:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("cycle", list(CYCLES))
-def test_the_road_load_work_agrees_with_fastsim(cycle):
+@pytest.mark.parametrize("cycle,system,vehicle,lockup",
+                         cycle_run_params((cycle, "at4", "hmmwv", None) for cycle in CYCLES))
+def test_the_road_load_work_agrees_with_fastsim(cycle_run, cycle, system, vehicle, lockup):
     """Rolling resistance plus drag at the wheels over the whole cycle, the co-simulated hmmwv
     4-speed (the energy breakdown's terms) against FASTSim 3: within 1 %."""
-    for stem in ("EngineTC", "AT4Gearbox", "Vehicle"):
-        project_fmu(stem)
-    scenario = scenarios.load(cycle).with_changes(vehicle="hmmwv")
-    checks = simulate("at4", scenario, step=ARGS.step, order=ARGS.order, fmu_dir=ARGS.fmu_dir,
-                      tolerance=ARGS.tolerance, changes=lockup_changes(set_lockup("hmmwv"))).checks
+    checks = cycle_run(cycle, system, vehicle, lockup).checks
     ours = checks["energy"]["terms"]["rolling"] + checks["energy"]["terms"]["drag"]
     assert ours == pytest.approx(fastsim_road_load(CYCLES[cycle]), rel=0.01)

@@ -9,13 +9,12 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import FMU_DIR, ROOT, project_fmu
+from conftest import FMU_DIR, ROOT, cycle_run_params, project_fmu
 from slave import Slave
 
 from cosim import scenario as scenarios
 from cosim import vehicles
 from cosim.algorithm import CoSimulation
-from cosim.cycle_table import lockup_changes
 from cosim.system import load_systems
 
 RPM = math.pi / 30
@@ -248,17 +247,15 @@ def fuel_switch_periods(result):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("transmission", ["at", "cvt"])
-def test_no_fuel_switching_faster_than_once_a_second_on_the_udds(transmission):
-    """The hmmwv set on the UDDS with its own lock-up setting: the fuel is cut on every overrun
-    (switches happen), and no cut-resume-cut or resume-cut-resume takes less than 1 s (the cycle
-    driver's pedal and the CVT's coast target used to switch it every few macro steps)."""
-    for name in ("EngineTC", "ATGearbox", "CVT", "Vehicle"):
-        project_fmu(name)
-    scenario = scenarios.load("udds").with_changes(vehicle="hmmwv")
-    system = load_systems()[transmission]
-    parameters = vehicles.scenario_parameters(scenario, system, FMU_DIR, lockup_changes(True))
-    periods, switches = fuel_switch_periods(CoSimulation(system, parameters=parameters).run(scenario))
+@pytest.mark.parametrize("cycle,transmission,vehicle,lockup",
+                         cycle_run_params(("udds", t, "hmmwv", None) for t in ("at", "cvt")))
+def test_no_fuel_switching_faster_than_once_a_second_on_the_udds(cycle_run, cycle, transmission,
+                                                                  vehicle, lockup):
+    """The hmmwv set on the UDDS with its own lock-up setting, as make cycles runs it: the fuel
+    is cut on every overrun (switches happen), and no cut-resume-cut or resume-cut-resume takes
+    less than 1 s (the cycle driver's pedal and the CVT's coast target used to switch it every
+    few macro steps)."""
+    periods, switches = fuel_switch_periods(cycle_run(cycle, transmission, vehicle, lockup).signals)
     assert switches > 20
     assert np.sum(periods < 1.0) == 0, np.sort(periods)[:5]
 
