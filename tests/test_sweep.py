@@ -113,9 +113,10 @@ def test_a_failing_case_is_recorded_with_its_message_and_the_study_goes_on(tmp_p
 @pytest.mark.slow
 def test_ctrl_c_keeps_what_finished_and_resume_completes_the_table(tmp_path):
     path = write_study(str(tmp_path), 'systems = ["at", "cvt"]\n[factors]\n'
-                                      '"vehicle.chassis.m" = { start = 2400.0, stop = 3400.0, num = 30 }\n',
-                       duration=600.0)   # 60 cases of 600 s: the study outlasts a client the
-    # machine's load starves (with 24 cases of 20 s, ms each, all could end before Ctrl-C)
+                                      '"vehicle.chassis.m" = { start = 2400.0, stop = 3400.0, num = 12 }\n',
+                       duration=600.0)   # 24 cases of 600 s (0.3-1 s each): the study outlasts
+    # a client the machine's load starves (with 24 cases of 20 s, ms each, all could end before
+    # Ctrl-C)
     out = str(tmp_path / "results")
     table = os.path.join(out, "study", "cases.csv")
     # a new session, as a terminal's foreground job: Ctrl-C reaches the whole process group;
@@ -138,7 +139,7 @@ def test_ctrl_c_keeps_what_finished_and_resume_completes_the_table(tmp_path):
     assert process.returncode == 130, stderr
     assert "interrupted" in stderr and "--resume" in stderr and "Traceback" not in stderr
     first = read_table(table)
-    assert 3 <= len(first) < 60
+    assert 3 <= len(first) < 24
     with open(table, "rb") as f:
         interrupted_content = f.read()
 
