@@ -18,7 +18,10 @@ class ChildRun:
     returncode: its exit status, or -N if signal N ended it; timed_out: killed at the time
     limit; seconds: wall time; peak_rss_bytes: the largest resident set of the child or of any
     process it waited for (the C compiler of a build), from wait4's rusage (Linux reports
-    ru_maxrss in KiB); output: its stdout and stderr, the last 20 000 characters."""
+    ru_maxrss in KiB, and counts in it the resident size of the parent's image the child was
+    started from, before its exec: a large parent's size hides a smaller child's peak, so the
+    process that calls run should stay small); output: its stdout and stderr, the last 20 000
+    characters."""
     returncode: int
     timed_out: bool
     seconds: float

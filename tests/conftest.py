@@ -223,7 +223,8 @@ def cycle_run():
             result = simulate(system, scenarios.load(cycle).with_changes(vehicle=vehicle),
                               step=0.01, order="gauss-seidel", fmu_dir=FMU_DIR,
                               tolerance=TOLERANCE, changes=lockup_changes(on))
-            result.signals = {name: result.signals[name] for name in CYCLE_RUN_SIGNALS}
+            # copies: the signals are columns of one table, which a view would keep alive
+            result.signals = {name: result.signals[name].copy() for name in CYCLE_RUN_SIGNALS}
             runs[key] = result
         return runs[key]
     return run

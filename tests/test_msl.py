@@ -7,6 +7,7 @@ against a closed form."""
 import os
 import re
 import shutil
+import subprocess
 import sys
 
 import numpy as np
@@ -103,10 +104,17 @@ def test_the_tube_is_the_extreme_of_the_reference_over_the_window():
 def test_a_child_is_killed_at_its_time_limit_and_its_peak_memory_is_its_own():
     slow = child.run([sys.executable, "-c", "import time; time.sleep(30)"], timeout=1.0)
     assert slow.timed_out and slow.seconds < 10 and "time limit" in slow.ended()
-    big = child.run([sys.executable, "-c", "b = bytearray(300 * 2**20); b[::4096] = b'x' * len(b[::4096])"],
-                    timeout=60)
-    assert big.returncode == 0 and not big.ended()
-    assert 300 * 2**20 < big.peak_rss_bytes < 600 * 2**20
+    # measured from a small parent, as make msl's runner is: Linux's ru_maxrss keeps the larger
+    # of the child's peak and the resident size of the image it was started from (the parent's
+    # copy, before exec), so a test process holding cycle runs would be counted instead
+    measure = ("import sys; from conformance import child; big = child.run([sys.executable, '-c', "
+               "\"b = bytearray(300 * 2**20); b[::4096] = b'x' * len(b[::4096])\"], timeout=60); "
+               "print(big.returncode, big.ended() or 'ok', big.peak_rss_bytes)")
+    measured = subprocess.run([sys.executable, "-c", measure], cwd=msl.REPO, capture_output=True,
+                              text=True, timeout=120)
+    returncode, ended, peak = measured.stdout.split()
+    assert (returncode, ended) == ("0", "ok"), measured.stderr
+    assert 300 * 2**20 < int(peak) < 600 * 2**20
     crash = child.run([sys.executable, "-c", "import os, signal; os.kill(os.getpid(), signal.SIGSEGV)"],
                       timeout=60)
     assert crash.ended() == "died of SIGSEGV"
@@ -278,6 +286,50 @@ def test_a_subscript_of_parameters_is_fixed_at_translation(corpus_fmu, interface
     np.testing.assert_allclose(r["x[1]"], 1 - np.cos(t), rtol=0, atol=1e-6)
     n, = [v for v in read_model_description(fmu).modelVariables if v.name == "n"]
     assert n.variability == "constant"
+
+
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_the_error_function_is_inlined_as_its_assertion(corpus_fmu, interface):
+    """Examples.FilterWithDifferentiation's Bessel coefficients call
+    Modelica.Utilities.Streams.error, a function without outputs whose body is `assert(false,
+    string)`, in the branch of the orders they do not know: the call is its assertion in
+    place (MLS 12.4.1: a call statement of a function; 8.3.7: assert), with the call's message,
+    so the model builds (it was refused: "function ... without outputs") and x = exp(-2.7234 t);
+    the generated C keeps the assertion and its message, and no function for the error call."""
+    import zipfile
+
+    from fmpy import simulate_fmu
+    fmu = corpus_fmu("MslNeedsTests.CoefficientsOfTheOrder")
+    r = simulate_fmu(fmu, fmi_type=interface, stop_time=1.0, output_interval=0.1,
+                     relative_tolerance=1e-10, output=["x", "c[1]", "c[2]"])
+    assert r["c[1]"][0] == 1.3617 and r["c[2]"][0] == 2 * 1.3617
+    np.testing.assert_allclose(r["x"], np.exp(-2 * 1.3617 * r["time"]), rtol=1e-6)
+    with zipfile.ZipFile(fmu) as z:
+        source = z.read("sources/model.c").decode()
+    assert "Input argument order (= %d) of the filter is not in the range 1..2" in source
+    call = _line_of('reportError("Input argument')
+    assert f"MslNeedsTests.mo:{call}" in source
+    assert "reportError" not in source.replace("MslNeedsTests.mo", "")
+
+
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_an_assert_message_shows_the_values_of_its_string_conversions(corpus_fmu, interface):
+    """solveOneNonlinearEquation's message joins literals and String(x) of its values (MLS
+    3.7.2: significantDigits, minimumLength; a Boolean as true or false): the log shows them
+    at the time the assert fails, and a % of the text stays a %."""
+    import re
+
+    from fmpy import simulate_fmu
+    log = []
+    with pytest.raises(Exception, match=r"failed with status [23]"):
+        simulate_fmu(corpus_fmu("MslNeedsTests.ScaleThatReachesZero"), fmi_type=interface,
+                     stop_time=2.0, output_interval=0.01, output=["y"],
+                     logger=lambda *args: log.append(args[-1].decode()))
+    found = [re.search(r"at t = (\S+): scale \(= (\S+)\) is not positive in call    7: false, "
+                       r"100% sure", m) for m in log]
+    time, scale = next(f for f in found if f).groups()
+    assert float(time) == pytest.approx(1.0, abs=1e-9)
+    assert float(scale) == pytest.approx(1 - float(time), abs=1e-3) and float(scale) <= 0
 
 
 @pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
