@@ -278,7 +278,8 @@ class Statement:
                                  # 'return', 'break'
     target: object = None        # Local or LocalElement for 'assign'; loop variable name for 'for';
                                  # for 'call' (`(a, b) := f(x)`) a tuple of Local or None per output;
-                                 # for 'assert' (message, where), its condition the value
+                                 # for 'assert' (message parts, where): the message's texts and
+                                 # (value, printf conversion) of its String(x), its condition the value
     value: object = None         # expression ('assign'), range (start, step, stop) for 'for', cond for 'while'
     body: list = field(default_factory=list)
     branches: list = field(default_factory=list)   # 'if': [(cond, [stmts]), ...]; 'when':

@@ -85,6 +85,16 @@ def c_string(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
 
 
+def _printf_argument(value: str, conversion: str) -> str:
+    """The argument of a printf conversion of a message (%d, %g or %s of a Boolean), cast to
+    the type the conversion reads."""
+    if conversion.endswith("d"):
+        return f", (int)({value})"
+    if conversion.endswith("s"):
+        return f", ({value}) ? \"true\" : \"false\""
+    return f", (double)({value})"
+
+
 def c_comment(text: str) -> str:
     return text.replace("*/", "* /").replace("\n", " ")
 
@@ -458,11 +468,14 @@ class CModel:
             elif st.kind == "when":   # in an algorithm section's function
                 lines += self.when_statement(st, local_types, indent)
             elif st.kind == "assert":   # the call fails: its caller's evaluation too (flag 2)
-                message, where = st.target
+                parts, where = st.target
+                text = "".join(p.replace("%", "%%") if isinstance(p, str) else p[1] for p in parts)
+                values = "".join(_printf_argument(x(p[0]), p[1]) for p in parts
+                                 if not isinstance(p, str))
                 lines += [f"{indent}if (!({x(st.value)})) {{",
                           f"{indent}    model_log_error(m, \"%s: assert failed in function %s at t = "
-                          f"%.17g: %s\", {c_string(where)}, {c_string(self._function_name)}, "
-                          f"m->time, {c_string(message)});",
+                          f"%.17g: \" {c_string(text)}, {c_string(where)}, "
+                          f"{c_string(self._function_name)}, m->time{values});",
                           f"{indent}    bad_subscript = 2;",
                           f"{indent}    goto done;",
                           f"{indent}}}"]

@@ -200,6 +200,8 @@ class Algorithms:
                             for b in body["cond_blocks"]]
                 result.append(ir.Statement("if", branches=branches,
                                            otherwise=self.statements(body.get("else_block") or [], ctx)))
+            elif kind == "FunctionCall" and self.asserts_only(body["comp"]["name"]):
+                result += self.inlined_assertions(body, ctx, node)
             elif kind == "FunctionCall":
                 fn, args = self.call_arguments({"name": body["comp"], "args": body["args"]},
                                                ctx, node)
@@ -229,16 +231,104 @@ class Algorithms:
                 self.unsupported(f"'{kind}' statement in a function", ctx, node)
         return result
 
-    def function_assertion(self, body: dict, ctx, node) -> ir.Statement:
-        """assert(condition, message) in a function: the statement ("assert", (message,
-        where), condition), which fails the call where the condition is false.  The level
-        AssertionLevel.warning is refused (the runtime reports warnings of the model's own
-        asserts only)."""
+    def function_assertion(self, body: dict, ctx, node, message=None, span=None) -> ir.Statement:
+        """assert(condition, message) in a function: the statement ("assert", (message parts,
+        where), condition), which fails the call where the condition is false; the message's
+        parts as message_parts gives them (the message node `message` instead of the
+        assert's own, where given).  The level AssertionLevel.warning is refused (the runtime
+        reports warnings of the model's own asserts only)."""
         condition, text, warning = self.assert_arguments(body, ctx)
         if warning:
             self.unsupported("assert(..., level = AssertionLevel.warning) in a function", ctx, node)
-        where = self.sources.location(body.get("span") or first_span(node)) or ctx.where
-        return ir.Statement("assert", (text, str(where)), condition)
+        parts = self.message_parts(body["message"] if message is None else message, ctx)
+        if parts is None:
+            parts = (text,)
+        where = self.sources.location(span or body.get("span") or first_span(node)) or ctx.where
+        return ir.Statement("assert", (parts, str(where)), condition)
+
+    def message_parts(self, node, ctx):
+        """The parts of a String message joined with + from literals and String(x) of a
+        number or a Boolean (MLS 3.7.2): a tuple of each literal's text and, for each
+        String(x), (x, its printf conversion: %d of an Integer, %<digits>g of a Real, 6
+        significant digits unless said, its minimum length and justification); None for a
+        message of anything else."""
+        kind, body = tag(node)
+        if kind == "Literal" and "String" in body["value"]:
+            return (body["value"]["String"],)
+        if kind == "Binary" and body["op"] == "Add":
+            lhs, rhs = self.message_parts(body["lhs"], ctx), self.message_parts(body["rhs"], ctx)
+            return None if lhs is None or rhs is None else lhs + rhs
+        if kind != "StringConversion":
+            return None
+        value = self.expr(body["value"], ctx)
+        options = (body.get("format") or {}).get("Options")
+        if options is None:
+            return None
+        digits, width = options.get("significant_digits"), options.get("minimum_length")
+        flags = "-" if options.get("left_justified") and self.known(
+            self.expr(options["left_justified"], ctx), ctx, node, "leftJustified of String()") else ""
+        width = "" if width is None else str(self.known(self.expr(width, ctx), ctx, node,
+                                                        "minimumLength of String()"))
+        kind_of = self.local_type(value, ctx)
+        if kind_of == ir.BOOLEAN:
+            return ((value, f"%{flags}{width}s"),)
+        if kind_of == ir.INTEGER:
+            return ((value, f"%{flags}{width}d"),)
+        digits = 6 if digits is None else self.known(self.expr(digits, ctx), ctx, node,
+                                                     "significantDigits of String()")
+        return ((value, f"%{flags}{width}.{digits}g"),)
+
+    def local_type(self, value, ctx) -> str:
+        """The type of a scalar expression in a function: Boolean for a relation or a logical
+        operation, a local's or input's declared type, else that of a model variable or
+        constant (type_of), else Real."""
+        if isinstance(value, ir.Relation) or isinstance(value, ir.Op) and value.op in (
+                "and", "or", "not"):
+            return ir.BOOLEAN
+        if isinstance(value, ir.Local):
+            for a in ctx.function.inputs + ctx.function.outputs + ctx.function.locals:
+                if a.name == value.name:
+                    return a.type
+        return self.type_of(value)
+
+    def asserts_only(self, name: str) -> bool:
+        """Whether the model's function `name` has no outputs and a body of assertions only
+        (Modelica.Utilities.Streams.error: `assert(false, string)`)."""
+        fn = self.flat.get("functions", {}).get(name)
+        return bool(fn) and not fn["outputs"] and not fn.get("external") and all(
+            tag(statement)[0] == "Assert" for statement in fn["body"])
+
+    def inlined_assertions(self, call: dict, ctx, node) -> list:
+        """A call statement of a function that asserts only (asserts_only): its assertions in
+        place, each message that is one of its String inputs the call's argument, their
+        location the call's.  A condition that reads an input is refused (the statement does
+        not substitute values into it)."""
+        name = call["comp"]["name"]
+        fn = self.flat["functions"][name]
+        inputs = [a["name"] for a in fn["inputs"]]
+        if len(call["args"]) != len(inputs):
+            self.unsupported(f"call of {name} with {len(call['args'])} arguments for "
+                             f"{len(inputs)} inputs (defaults and named arguments are not "
+                             "supported)", ctx, node)
+        arguments = dict(zip(inputs, call["args"]))
+        statements = []
+        for statement in fn["body"]:
+            _, body = tag(statement)
+            if _reads_any(body["condition"], inputs) or (
+                    body.get("level") is not None and _reads_any(body["level"], inputs)):
+                self.unsupported(f"call of {name}, whose assert() condition reads its inputs",
+                                 ctx, node)
+            kind, message = tag(body["message"])
+            if kind == "VarRef" and message["name"]["name"] in arguments:
+                message = arguments[message["name"]["name"]]
+            elif _reads_any(body["message"], inputs):
+                self.unsupported(f"call of {name}, whose assert() message is built from its inputs",
+                                 ctx, node)
+            else:
+                message = body["message"]
+            statements.append(self.function_assertion(body, ctx, node, message,
+                                                      call["comp"].get("component_ref", {}).get("span")))
+        return statements
 
     def array_assignment(self, name: str, value, arrays_of: dict, ctx, node) -> ir.Statement:
         """`y := e` of a whole vector y in a function: the loop `for i in 1:n loop y[i] :=
@@ -348,3 +438,15 @@ def _whole_arrays(e, arrays_of: dict) -> list:
     if isinstance(e, ir.Local):
         return [e.name] if e.name in arrays_of else []
     return [name for c in ir.children(e) for name in _whole_arrays(c, arrays_of)]
+
+
+def _reads_any(node, names) -> bool:
+    """Whether the expression node refers to any of the names."""
+    if isinstance(node, dict):
+        ref = node.get("VarRef")
+        if ref is not None and ref["name"]["name"] in names:
+            return True
+        return any(_reads_any(v, names) for v in node.values())
+    if isinstance(node, list):
+        return any(_reads_any(v, names) for v in node)
+    return False

@@ -59,7 +59,8 @@ class Translator(Declarations, Equations, Algorithms, Expressions, BuiltinCalls)
     def model(self) -> ir.FlatModel:
         flat = self.flat
         for name in flat.get("functions", {}):
-            self.translated_function(name, Context())
+            if not self.asserts_only(name):   # those are inlined where they are called
+                self.translated_function(name, Context())
         if self.source_index is not None:
             # rumoca 0.10.2 loses or overrides bindings and attributes of nested
             # modifications (modifiers.py); the ones that apply by the source are restored

@@ -198,4 +198,48 @@ package MslNeedsTests "Constructs that examples of the Modelica Standard Library
     x[n] = sin(time);
   end ElementOfTheOrder;
 
+  pure function reportError "Modelica.Utilities.Streams.error: no outputs, a body that fails"
+    input String string "The message";
+  algorithm
+    assert(false, string);
+  end reportError;
+
+  function besselCoefficients "Blocks.Continuous.Internal.Filter.Utilities.BesselBaseCoefficients: the coefficients of the orders it knows, the error function for any other"
+    input Integer order "Order of the filter: the size of the output";
+    output Real c[order] "Coefficients";
+  algorithm
+    if order <= 2 then
+      for i in 1:order loop
+        c[i] := 1.3617*i;
+      end for;
+    else
+      reportError("Input argument order (= " + String(order) + ") of the filter is not in the range 1..2");
+    end if;
+  end besselCoefficients;
+
+  model CoefficientsOfTheOrder
+    "Blocks.Examples.FilterWithDifferentiation: coefficients from a function that calls the error function in a branch the order does not take"
+    parameter Integer order = 2 "Order of the filter";
+    parameter Real c[order](each fixed = false) "Coefficients";
+    Real x(start = 1, fixed = true);
+  initial equation
+    c = besselCoefficients(order);
+  equation
+    der(x) = -c[2]*x;
+  end CoefficientsOfTheOrder;
+
+  function checkedScale "Blocks.Continuous.Internal.Filter.Utilities.solveOneNonlinearEquation: a message that shows the values that broke the assert"
+    input Real scale "Must be positive";
+    input Integer call "Shown in the message";
+    output Real y = scale;
+  algorithm
+    assert(scale > 0, "scale (= " + String(scale, significantDigits = 3) + ") is not positive in call " + String(call, minimumLength = 4) + ": " + String(scale > 0) + ", 100% sure");
+  end checkedScale;
+
+  model ScaleThatReachesZero "The scale 1 - time: the assert fails at t = 1"
+    Real y;
+  equation
+    y = checkedScale(1 - time, 7);
+  end ScaleThatReachesZero;
+
 end MslNeedsTests;
