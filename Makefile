@@ -1,6 +1,12 @@
 # Vehicle powertrain study: Modelica -> FMI 2.0 FMUs -> Python co-simulation.
 # `make test` and `make run` work on a fresh machine: they create the virtual environment first.
 
+# Independent prerequisites (the FMUs, the C libraries) are made on every core; not when
+# cleaning, which must not run beside a build.
+ifeq ($(filter clean,$(MAKECMDGOALS)),)
+MAKEFLAGS += --jobs=$(shell nproc 2>/dev/null || echo 1)
+endif
+
 PYTHON   ?= python3
 VENV     := .venv
 PY       := $(VENV)/bin/python
