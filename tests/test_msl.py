@@ -229,14 +229,7 @@ def test_an_assert_in_a_function_fails_the_call_naming_its_message(corpus_fmu, i
     1 - t the simulation runs to t = 1 and no further (Co-Simulation: fmi2Error; Model
     Exchange: fmi2Discard of the evaluation, as for the model's own asserts), its log naming
     the assert's file:line, the function, the time and the message (MLS 8.3.7)."""
-    import re
-
-    from fmpy import simulate_fmu
-    log = []
-    with pytest.raises(Exception, match=r"failed with status [23]"):
-        simulate_fmu(corpus_fmu("MslNeedsTests.RootsPastTheirAssert"), fmi_type=interface,
-                     stop_time=2.0, output_interval=0.01, output=["cr[1]"],
-                     logger=lambda *args: log.append(args[-1].decode()))
+    log = log_of_a_failing_run(corpus_fmu("MslNeedsTests.RootsPastTheirAssert"), interface, "cr[1]")
     found = [re.search(r"(\S+):(\d+): assert failed in function (\S+) at t = (\S+): (.*?)"
                        r"(?: \(discarded|$)", m) for m in log]
     where, line, name, time, message = next(f for f in found if f).groups()
@@ -244,6 +237,17 @@ def test_an_assert_in_a_function_fails_the_call_naming_its_message(corpus_fmu, i
     assert name.split(".")[-1] == "scaledRoots"
     assert message == "Cut-off frequency f_cut must be positive"
     assert float(time) == pytest.approx(1.0, abs=1e-9)
+
+
+def log_of_a_failing_run(fmu, interface, output) -> list:
+    """The FMU's log messages of a run to t = 2 s that must fail (fmi2Error in Co-Simulation,
+    fmi2Discard of an evaluation in Model Exchange)."""
+    from fmpy import simulate_fmu
+    log = []
+    with pytest.raises(Exception, match=r"failed with status [23]"):
+        simulate_fmu(fmu, fmi_type=interface, stop_time=2.0, output_interval=0.01, output=[output],
+                     logger=lambda *args: log.append(args[-1].decode()))
+    return log
 
 
 def _line_of(text: str) -> int:
@@ -317,14 +321,7 @@ def test_an_assert_message_shows_the_values_of_its_string_conversions(corpus_fmu
     """solveOneNonlinearEquation's message joins literals and String(x) of its values (MLS
     3.7.2: significantDigits, minimumLength; a Boolean as true or false): the log shows them
     at the time the assert fails, and a % of the text stays a %."""
-    import re
-
-    from fmpy import simulate_fmu
-    log = []
-    with pytest.raises(Exception, match=r"failed with status [23]"):
-        simulate_fmu(corpus_fmu("MslNeedsTests.ScaleThatReachesZero"), fmi_type=interface,
-                     stop_time=2.0, output_interval=0.01, output=["y"],
-                     logger=lambda *args: log.append(args[-1].decode()))
+    log = log_of_a_failing_run(corpus_fmu("MslNeedsTests.ScaleThatReachesZero"), interface, "y")
     found = [re.search(r"at t = (\S+): scale \(= (\S+)\) is not positive in call    7: false, "
                        r"100% sure", m) for m in log]
     time, scale = next(f for f in found if f).groups()
