@@ -3,6 +3,7 @@ model's algorithm section into a function of the model variables it reads."""
 from __future__ import annotations
 
 from .. import ir
+from ..errors import ModelError
 from . import arrays
 from .nodes import (
     AlgorithmSection,
@@ -258,25 +259,26 @@ class Algorithms:
         if kind == "Binary" and body["op"] == "Add":
             lhs, rhs = self.message_parts(body["lhs"], ctx), self.message_parts(body["rhs"], ctx)
             return None if lhs is None or rhs is None else lhs + rhs
-        if kind != "StringConversion":
-            return None
-        value = self.expr(body["value"], ctx)
         options = (body.get("format") or {}).get("Options")
-        if options is None:
+        if kind != "StringConversion" or options is None:
             return None
-        digits, width = options.get("significant_digits"), options.get("minimum_length")
-        flags = "-" if options.get("left_justified") and self.known(
-            self.expr(options["left_justified"], ctx), ctx, node, "leftJustified of String()") else ""
-        width = "" if width is None else str(self.known(self.expr(width, ctx), ctx, node,
-                                                        "minimumLength of String()"))
+        try:   # a value or an option this cannot print: the message is the condition's text
+            value = self.expr(body["value"], ctx)
+            digits, width = options.get("significant_digits"), options.get("minimum_length")
+            flags = "-" if options.get("left_justified") and self.known(
+                self.expr(options["left_justified"], ctx), ctx, node, "leftJustified") else ""
+            width = "" if width is None else str(self.known(self.expr(width, ctx), ctx, node,
+                                                            "minimumLength"))
+            if digits is not None:
+                digits = self.known(self.expr(digits, ctx), ctx, node, "significantDigits")
+        except ModelError:
+            return None
         kind_of = self.local_type(value, ctx)
         if kind_of == ir.BOOLEAN:
             return ((value, f"%{flags}{width}s"),)
         if kind_of == ir.INTEGER:
             return ((value, f"%{flags}{width}d"),)
-        digits = 6 if digits is None else self.known(self.expr(digits, ctx), ctx, node,
-                                                     "significantDigits of String()")
-        return ((value, f"%{flags}{width}.{digits}g"),)
+        return ((value, f"%{flags}{width}.{6 if digits is None else digits}g"),)
 
     def local_type(self, value, ctx) -> str:
         """The type of a scalar expression in a function: Boolean for a relation or a logical
@@ -295,14 +297,15 @@ class Algorithms:
         """Whether the model's function `name` has no outputs and a body of assertions only
         (Modelica.Utilities.Streams.error: `assert(false, string)`)."""
         fn = self.flat.get("functions", {}).get(name)
-        return bool(fn) and not fn["outputs"] and not fn.get("external") and all(
-            tag(statement)[0] == "Assert" for statement in fn["body"])
+        return bool(fn) and not fn["outputs"] and not fn.get("locals") and not fn.get(
+            "external") and all(tag(statement)[0] == "Assert" for statement in fn["body"])
 
     def inlined_assertions(self, call: dict, ctx, node) -> list:
         """A call statement of a function that asserts only (asserts_only): its assertions in
         place, each message that is one of its String inputs the call's argument, their
-        location the call's.  A condition that reads an input is refused (the statement does
-        not substitute values into it)."""
+        location the call's.  A condition that reads a variable, or a message built from an
+        input, is refused (the assertion is translated where it is called, so a name in it
+        would be the caller's)."""
         name = call["comp"]["name"]
         fn = self.flat["functions"][name]
         inputs = [a["name"] for a in fn["inputs"]]
@@ -314,16 +317,16 @@ class Algorithms:
         statements = []
         for statement in fn["body"]:
             _, body = tag(statement)
-            if _reads_any(body["condition"], inputs) or (
+            if _reads_any(body["condition"]) or (
                     body.get("level") is not None and _reads_any(body["level"], inputs)):
-                self.unsupported(f"call of {name}, whose assert() condition reads its inputs",
+                self.unsupported(f"call of {name}, whose assert() condition reads a variable",
                                  ctx, node)
             kind, message = tag(body["message"])
             if kind == "VarRef" and message["name"]["name"] in arguments:
                 message = arguments[message["name"]["name"]]
-            elif _reads_any(body["message"], inputs):
-                self.unsupported(f"call of {name}, whose assert() message is built from its inputs",
-                                 ctx, node)
+            elif _reads_any(body["message"]):
+                self.unsupported(f"call of {name}, whose assert() message is built from "
+                                 "variables", ctx, node)
             else:
                 message = body["message"]
             statements.append(self.function_assertion(body, ctx, node, message,
@@ -440,11 +443,11 @@ def _whole_arrays(e, arrays_of: dict) -> list:
     return [name for c in ir.children(e) for name in _whole_arrays(c, arrays_of)]
 
 
-def _reads_any(node, names) -> bool:
-    """Whether the expression node refers to any of the names."""
+def _reads_any(node, names=None) -> bool:
+    """Whether the expression node refers to any of the names (None: to any variable)."""
     if isinstance(node, dict):
         ref = node.get("VarRef")
-        if ref is not None and ref["name"]["name"] in names:
+        if ref is not None and (names is None or ref["name"]["name"] in names):
             return True
         return any(_reads_any(v, names) for v in node.values())
     if isinstance(node, list):
