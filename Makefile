@@ -153,7 +153,9 @@ lint: venv
 	$(VENV)/bin/ruff check .
 
 # Every test, on every core (what CI runs); `make check` leaves out the slow tier (pyproject.toml).
-PYTEST := $(PY) -m pytest -q -n auto --dist loadgroup --durations=15
+# Bytecode is written (__pycache__, ignored by git) even where PYTHONDONTWRITEBYTECODE is set, so
+# that pytest keeps its rewritten test modules instead of rewriting them in every worker.
+PYTEST := env -u PYTHONDONTWRITEBYTECODE $(PY) -m pytest -q -n auto --dist loadgroup --durations=15
 test: lint fmus loop
 	$(PYTEST) tests
 
