@@ -39,6 +39,7 @@ BASELINE = "at4"      # the HMMWV's own driveline: the others are compared with 
 # 1e-7 to 4.5e-7 (1.1e-7, 1.6e-7), at 1e-8 to 5e-8; the fuel moves by 1e-5 of itself
 # (docs/energy.md).  1e-7 closes every run to 1e-6 at twice the CVT's run time.
 TOLERANCE = 1e-7
+STEP = 0.01   # s, the macro step of the runs (--step)
 COLUMNS = ["cycle", "vehicle", "lockup", "transmission", "fuel_kg", "fuel_L_per_100km",
            "fuel_mpg_us", "co2_g_per_km", "braking_energy_kJ", "shifts", "shifts_per_km",
            "lockup_time_share", "epa_violations", "epa_violations_power_limited",
@@ -208,7 +209,7 @@ def main(argv=None, prog="python -m cosim.cycle_table") -> int:
                         help="comma-separated shipped cycles (default: all)")
     parser.add_argument("--vehicles", default="paper,hmmwv",
                         help="comma-separated vehicle sets (default: paper,hmmwv)")
-    parser.add_argument("--step", type=float, default=0.01, help="macro step in s (default 0.01)")
+    parser.add_argument("--step", type=float, default=STEP, help=f"macro step in s (default {STEP:g})")
     parser.add_argument("--out", default=os.path.join(ROOT, "results"),
                         help="directory for the result set cycles/ (default results/)")
     parser.add_argument("--fmu-dir", default=FMU_DIR, help=argparse.SUPPRESS)

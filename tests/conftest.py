@@ -210,7 +210,7 @@ def cycle_run():
     whole cycle as make cycles runs it (lockup None: the vehicle set's own setting), with the
     signals of CYCLE_RUN_SIGNALS; made once per test process."""
     from cosim import scenario as scenarios
-    from cosim.cycle_table import TOLERANCE, lockup_changes, set_lockup
+    from cosim.cycle_table import STEP, TOLERANCE, lockup_changes, set_lockup
     from cosim.simulation import simulate
     runs = {}
 
@@ -221,8 +221,7 @@ def cycle_run():
                 project_fmu(stem)
             on = set_lockup(vehicle) if lockup is None else lockup
             result = simulate(system, scenarios.load(cycle).with_changes(vehicle=vehicle),
-                              step=0.01, order="gauss-seidel", fmu_dir=FMU_DIR,
-                              tolerance=TOLERANCE, changes=lockup_changes(on))
+                              step=STEP, fmu_dir=FMU_DIR, tolerance=TOLERANCE, changes=lockup_changes(on))
             # copies: the signals are columns of one table, which a view would keep alive
             result.signals = {name: result.signals[name].copy() for name in CYCLE_RUN_SIGNALS}
             runs[key] = result

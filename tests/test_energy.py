@@ -13,12 +13,12 @@ from conftest import FMU_DIR, cycle_run_params, project_fmu, systems_with_old_ge
 from cosim import cycles, energy, vehicles
 from cosim import scenario as scenarios
 from cosim.algorithm import CoSimulation
-from cosim.cycle_table import TOLERANCE, fuel_switching, lockup_changes, resume_threshold, set_lockup
+from cosim.cycle_table import STEP, TOLERANCE, fuel_switching, lockup_changes, resume_threshold, set_lockup
 from cosim.simulation import simulate
 from cosim.system import MasterError, load_systems
 
 # as make cycles runs them (the integrators' tolerance: cosim/cycle_table.py)
-ARGS = SimpleNamespace(fmu_dir=FMU_DIR, step=0.01, order="gauss-seidel", tolerance=TOLERANCE)
+ARGS = SimpleNamespace(fmu_dir=FMU_DIR, step=STEP, order="gauss-seidel", tolerance=TOLERANCE)
 LHV = 42.8e6          # J/kg, the engine's lower heating value of diesel
 RHO, G = 1.23, 9.81   # the body's air density and gravity
 

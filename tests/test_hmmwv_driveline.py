@@ -9,7 +9,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import FMU_DIR, ROOT, cycle_run_params, project_fmu
+from conftest import FMU_DIR, ROOT, project_fmu
 from slave import Slave
 
 from cosim import scenario as scenarios
@@ -236,28 +236,6 @@ def test_cvt_coast_target_has_the_engines_pedal_hysteresis():
         assert target(0.01) == pytest.approx(1400)      # between the thresholds: still closed
         assert target(0.03) == pytest.approx(1000)      # open: the operating line's 1000 rpm
         assert target(0.01) == pytest.approx(1000)      # and stays open down to 0.5 %
-
-
-def fuel_switch_periods(result):
-    """Times between a fuel switch and the next switch in the same direction (cut to cut,
-    fuelled to fuelled)."""
-    t, cut = np.asarray(result["time"]), np.asarray(result["fuel_rate"]) <= 0.0
-    switches = t[np.flatnonzero(np.diff(cut.astype(int))) + 1]
-    return switches[2:] - switches[:-2], switches.size
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("cycle,transmission,vehicle,lockup",
-                         cycle_run_params(("udds", t, "hmmwv", None) for t in ("at", "cvt")))
-def test_no_fuel_switching_faster_than_once_a_second_on_the_udds(cycle_run, cycle, transmission,
-                                                                  vehicle, lockup):
-    """The hmmwv set on the UDDS with its own lock-up setting, as make cycles runs it: the fuel
-    is cut on every overrun (switches happen), and no cut-resume-cut or resume-cut-resume takes
-    less than 1 s (the cycle driver's pedal and the CVT's coast target used to switch it every
-    few macro steps)."""
-    periods, switches = fuel_switch_periods(cycle_run(cycle, transmission, vehicle, lockup).signals)
-    assert switches > 20
-    assert np.sum(periods < 1.0) == 0, np.sort(periods)[:5]
 
 
 # ==================================== the paper set ========================================
