@@ -232,16 +232,16 @@ class Algorithms:
                 self.unsupported(f"'{kind}' statement in a function", ctx, node)
         return result
 
-    def function_assertion(self, body: dict, ctx, node, message=None, span=None) -> ir.Statement:
+    def function_assertion(self, body: dict, ctx, node, span=None) -> ir.Statement:
         """assert(condition, message) in a function: the statement ("assert", (message parts,
         where), condition), which fails the call where the condition is false; the message's
-        parts as message_parts gives them (the message node `message` instead of the
-        assert's own, where given).  The level AssertionLevel.warning is refused (the runtime
-        reports warnings of the model's own asserts only)."""
+        parts as message_parts gives them; where: `span`'s, else the assert's.  The level
+        AssertionLevel.warning is refused (the runtime reports warnings of the model's own
+        asserts only)."""
         condition, text, warning = self.assert_arguments(body, ctx)
         if warning:
             self.unsupported("assert(..., level = AssertionLevel.warning) in a function", ctx, node)
-        parts = self.message_parts(body["message"] if message is None else message, ctx)
+        parts = self.message_parts(body["message"], ctx)
         if parts is None:
             parts = (text,)
         where = self.sources.location(span or body.get("span") or first_span(node)) or ctx.where
@@ -309,17 +309,14 @@ class Algorithms:
         name = call["comp"]["name"]
         fn = self.flat["functions"][name]
         inputs = [a["name"] for a in fn["inputs"]]
-        if len(call["args"]) != len(inputs):
-            self.unsupported(f"call of {name} with {len(call['args'])} arguments for "
-                             f"{len(inputs)} inputs (defaults and named arguments are not "
-                             "supported)", ctx, node)
+        self.check_argument_count(name, len(call["args"]), len(inputs), ctx, node)
         arguments = dict(zip(inputs, call["args"]))
         statements = []
         for statement in fn["body"]:
             _, body = tag(statement)
             if _reads_any(body["condition"]) or (
                     body.get("level") is not None and _reads_any(body["level"], inputs)):
-                self.unsupported(f"call of {name}, whose assert() condition reads a variable",
+                self.unsupported(f"call of {name}, whose assert() condition or level reads a variable",
                                  ctx, node)
             kind, message = tag(body["message"])
             if kind == "VarRef" and message["name"]["name"] in arguments:
@@ -329,8 +326,9 @@ class Algorithms:
                                  "variables", ctx, node)
             else:
                 message = body["message"]
-            statements.append(self.function_assertion(body, ctx, node, message,
-                                                      call["comp"].get("component_ref", {}).get("span")))
+            statements.append(self.function_assertion(
+                dict(body, message=message), ctx, node,
+                call["comp"].get("component_ref", {}).get("span")))
         return statements
 
     def array_assignment(self, name: str, value, arrays_of: dict, ctx, node) -> ir.Statement:

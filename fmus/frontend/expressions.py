@@ -377,10 +377,7 @@ class Expressions:
             self.unsupported(f"call of {name} (records and unknown functions are not "
                              "supported)", ctx, node)
         fn = self.functions[name]
-        if len(body["args"]) != len(fn.inputs):
-            self.unsupported(f"call of {name} with {len(body['args'])} arguments for "
-                             f"{len(fn.inputs)} inputs (defaults and named arguments are not "
-                             "supported)", ctx, node)
+        self.check_argument_count(name, len(body["args"]), len(fn.inputs), ctx, node)
         args = []
         for a, formal in zip(body["args"], fn.inputs):
             if ctx.function is not None:
@@ -396,6 +393,12 @@ class Expressions:
                 self.fail(f"argument {formal.name} of {name} must be a scalar", ctx, node)
             args.append(value)
         return fn, tuple(args)
+
+    def check_argument_count(self, name: str, given: int, inputs: int, ctx, node):
+        """Refuses a call of `name` with another number of arguments than its inputs."""
+        if given != inputs:
+            self.unsupported(f"call of {name} with {given} arguments for {inputs} inputs "
+                             "(defaults and named arguments are not supported)", ctx, node)
 
     def call_value(self, fn: ir.Function, args: tuple, output: int, ctx, node):
         """The value of output number `output` of a call: a scalar FunctionCall, or (an array
