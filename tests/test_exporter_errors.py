@@ -97,6 +97,12 @@ def test_missing_file_and_unknown_model_are_named(tmp_path):
     assert "ExporterTests.NoSuchModel" in export_error("ExporterTests.NoSuchModel")
 
 
+def ours(stderr: str) -> list:
+    """The lines of the exporter's stderr less rumoca's own notes about its cache in the user's
+    cache folder ("Rumoca cache auto-prune: ...", printed when that cache outgrows its limit)."""
+    return [line for line in stderr.splitlines() if not line.startswith("Rumoca cache ")]
+
+
 @pytest.mark.slow
 def test_command_line_reports_error_and_writes_nothing(tmp_path):
     out = tmp_path / "x.fmu"
@@ -104,7 +110,7 @@ def test_command_line_reports_error_and_writes_nothing(tmp_path):
                              "ExporterTests.Unbalanced", "-o", str(out)],
                             cwd=ROOT, capture_output=True, text=True)
     assert result.returncode == 1
-    assert result.stderr.startswith("error: ") and "not balanced" in result.stderr
+    assert ours(result.stderr)[0].startswith("error: ") and "not balanced" in result.stderr
     assert not out.exists() and not list(tmp_path.iterdir())
 
 
@@ -117,7 +123,7 @@ def test_command_line_prints_warnings_and_builds(tmp_path):
                             cwd=ROOT, capture_output=True, text=True,
                             env={**os.environ, "MODELICAPATH": os.path.join(ROOT, "modelica")})
     assert result.returncode == 0 and out.exists()
-    assert result.stderr.startswith("warning: ") and "chose the states x, vx" in result.stderr
+    assert ours(result.stderr)[0].startswith("warning: ") and "chose the states x, vx" in result.stderr
 
 
 @pytest.mark.slow
