@@ -34,6 +34,7 @@ class Translation:
     # model.c is the same, its guid the instantiationToken
     model_description_3: str = None
     model_fmi3_c: str = None
+    c_sources: list = ()   # the C files of its external functions, compiled into the FMU
 
 
 def model_identifier(model_name: str) -> str:
@@ -109,26 +110,31 @@ def translate(path: str, model_name: str, libraries=()) -> Translation:
     provides = directional[0] is not None
     # output derivatives: the directional ones with the time's (codegen.directional_function)
     output_order = 1 if provides and c.no_time_derivative is None else 0
-    xml_without_guid = model_description.render(model, roles, slots, identifier, "{GUID}",
-                                                dependencies, initial_dependencies, provides,
-                                                output_order)
-    guid = "{" + str(uuid.UUID(hashlib.md5(xml_without_guid.encode()).hexdigest())) + "}"
-    xml = xml_without_guid.replace("{GUID}", guid)
+    # model.c first: the C sources of the external functions it calls are listed in the XML
     model_c = codegen.print_model_c(
-        c, guid, eval_steps, init_steps, parameter_order, guesses, max_block,
+        c, "{GUID}", eval_steps, init_steps, parameter_order, guesses, max_block,
         tuple(slots[name].vr for name in settings.SOLVER_PARAMETERS),
         set(roles.states) - set().union(*[dependencies[structure.derivative_name(s)]
                                           for s in roles.states]), reduction,
         autonomous=not any(_propagate(eval_steps, model, {"time"}, {}).get(
             structure.derivative_name(s)) for s in roles.states), directional=directional)
+    # external objects are no FMU variables
+    exported = {name: slot for name, slot in slots.items() if slot.type != ir.OBJECT}
+    xml_without_guid = model_description.render(model, roles, exported, identifier, "{GUID}",
+                                                dependencies, initial_dependencies, provides,
+                                                output_order, c.c_sources)
+    guid = "{" + str(uuid.UUID(hashlib.md5(xml_without_guid.encode()).hexdigest())) + "}"
+    xml = xml_without_guid.replace("{GUID}", guid)
+    model_c = model_c.replace('.guid = "{GUID}"', f'.guid = "{guid}"')
     for message in (reduction.warnings if reduction is not None
                     else index_reduction.state_select_warnings(model, roles.states)) + init.warnings:
         warnings.warn(ModelWarning(message), stacklevel=2)
-    xml_3 = model_description.render_3(model, roles, slots, identifier, guid, dependencies,
+    xml_3 = model_description.render_3(model, roles, exported, identifier, guid, dependencies,
                                        initial_dependencies, provides, output_order)
-    model_fmi3_c = model_description.model_fmi3_c(model, roles, slots, dependencies,
+    model_fmi3_c = model_description.model_fmi3_c(model, roles, exported, dependencies,
                                                   initial_dependencies)
-    return Translation(model, identifier, model_c, xml, slots, reduction, xml_3, model_fmi3_c)
+    return Translation(model, identifier, model_c, xml, slots, reduction, xml_3, model_fmi3_c,
+                       c.c_sources)
 
 
 FMI_VERSIONS = (2, 3)
@@ -162,7 +168,8 @@ def build_fmu(path: str, model_name: str, output: str, *, compile_binary: bool =
                       translation.model_description if fmi_version == 2
                       else translation.model_description_3,
                       output, compile_binary=compile_binary, texts=texts,
-                      fmi_version=fmi_version, model_fmi3_c=translation.model_fmi3_c)
+                      fmi_version=fmi_version, model_fmi3_c=translation.model_fmi3_c,
+                      c_sources=translation.c_sources)
     return translation
 
 
@@ -234,7 +241,7 @@ _KIND_OF_ROLE = {**{role: role for role in (Role.CONSTANT, Role.PARAMETER, Role.
 def _value_references(model: ir.FlatModel, roles: structure.Roles) -> dict:
     """Slots in declaration order per base type; derivatives follow their states' type block;
     the solver parameters come last."""
-    counters = {ir.REAL: 0, ir.INTEGER: 0, ir.BOOLEAN: 0}
+    counters = {ir.REAL: 0, ir.INTEGER: 0, ir.BOOLEAN: 0, ir.OBJECT: 0}
     slots, macros = {}, codegen.CNames()
 
     def add(name, vtype, kind):

@@ -9,6 +9,9 @@ import math
 from dataclasses import dataclass, field, replace
 
 REAL, INTEGER, BOOLEAN = "Real", "Integer", "Boolean"
+# Types that only external functions take: a String argument (a constant, known when the model
+# is translated) and an external object (MLS 12.9.7: a parameter that its constructor makes).
+STRING, OBJECT = "String", "ExternalObject"
 
 
 @dataclass(frozen=True)
@@ -306,6 +309,20 @@ class Function:
     # annotation(derivative = ...): (name of the derivative function, one of 'Differentiate',
     # 'ZeroDerivative', 'NoDerivative' per input), or None
     derivative: tuple | None = None
+    external: ExternalCall | None = None   # an external "C" function: its body is the call
+
+
+@dataclass(frozen=True)
+class ExternalCall:
+    """The C call an external function is (MLS 12.9): the C function's name, its arguments
+    (expressions of the Modelica function's inputs and outputs: Local, Size, ...; an output
+    among them is passed by pointer), the output its value is assigned to (None: void), the
+    C header to include and the C source files that define it (compiled into the FMU)."""
+    c_name: str
+    args: tuple
+    returns: str | None
+    include: str
+    sources: tuple
 
 
 @dataclass
@@ -331,6 +348,8 @@ class FlatModel:
     # when-conditions of when-statements in algorithm sections, numbered after when_conditions
     n_algorithm_conditions: int = 0
     assertions: list = field(default_factory=list)   # Assertion
+    # external objects (variables of type OBJECT): constructor function -> destructor function
+    destructors: dict = field(default_factory=dict)
 
 
 # ---- reading expressions -------------------------------------------------------------------

@@ -403,10 +403,9 @@ end Tables;
 
 
 def test_external_object_is_refused_naming_the_component(tmp_path):
-    """rumoca fails on an external object (MLS 12.9.7) with a message about its own internals,
-    or, in MSL's Clutch, reports the model unbalanced; the exporter names the component and
-    the rule."""
+    """rumoca fails on some external objects (MLS 12.9.7) with a message about its own
+    internals, or, in MSL's Clutch, reports the model unbalanced (a parameter bound to a
+    function of the object); the exporter names the component and the rule."""
     message = source_error(tmp_path, "Tables.Uses", _EXTERNAL_OBJECT)
-    assert ("Tables.mo:24: friction.table: unsupported construct: an external object "
-            "(Tables.Internal.Table extends ExternalObject, MLS 12.9.7); the exporter takes "
-            "neither external objects nor external functions") in message
+    assert ("Tables.mo:24: friction.table: rumoca 0.10.2 cannot compile Tables.Uses with this "
+            "external object (Tables.Internal.Table extends ExternalObject, MLS 12.9.7)") in message

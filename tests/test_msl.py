@@ -455,3 +455,79 @@ def test_an_example_known_to_pass_stays_inside_its_tube(name, mode, msl_fmu, tmp
     outcome = msl.run_mode(example, fmu, mode, msl.read_reference(example), str(tmp_path))
     assert outcome.status == "pass", f"{name} {mode.upper()}: {outcome.layer}: {outcome.message}"
     assert len(outcome.signals) == len(example.signals)
+
+
+# ---- the MSL's tables: external objects and external C functions (MLS 12.9) ---------------
+
+TABLE_MODELS = os.path.join(MODELS, "MslTableTests.mo")
+
+
+@pytest.fixture(scope="module")
+def table_fmu(tmp_path_factory):
+    """build(model) -> the FMU of MslTableTests.<model>, the MSL given as --library."""
+    directory = tmp_path_factory.mktemp("tables")
+
+    def build(model):
+        path = str(directory / f"{model}.fmu")
+        if not os.path.exists(path):
+            cache.build_cached(TABLE_MODELS, f"MslTableTests.{model}", path,
+                               libraries=[os.path.join(msl.REPO, msl.LIBRARY)])
+        return path
+    return build
+
+
+@needs_msl
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_a_combi_time_table_is_its_tables_linear_interpolation(table_fmu, interface):
+    """CombiTimeTable's external object (made by ModelicaStandardTables.c, compiled into the
+    FMU) against the closed form: linear segments through the table's points and, beyond its
+    last time, the last segment continued (Extrapolation.LastTwoPoints, the default)."""
+    from fmpy import simulate_fmu
+    result = simulate_fmu(table_fmu("TimeTable"), fmi_type=interface, stop_time=4.0,
+                          output_interval=0.01, output=["y"])
+    t = result["time"]
+    expected = np.where(t <= 3, np.interp(t, [0, 1, 2, 3], [0, 1, 4, 9]), 9 + 5 * (t - 3))
+    assert np.max(np.abs(result["y"] - expected)) < 1e-12
+
+
+@needs_msl
+def test_an_error_in_a_librarys_c_code_fails_the_initialisation_with_its_message(table_fmu):
+    """ModelicaError in the table's constructor (its times go back) returns to the FMU, which
+    logs the MSL's message and returns fmi2Error from the initialisation: no crash, no exit."""
+    from fmpy import simulate_fmu
+    messages = []
+    with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
+        simulate_fmu(table_fmu("TimesNotIncreasing"), stop_time=1.0,
+                     logger=lambda *args: messages.append(args[-1].decode()))
+    assert any("not monotonically increasing because NoName(2,1) (=2.000000) > NoName(3,1) "
+               "(=1.000000)" in m for m in messages), messages
+    assert "function Modelica.Blocks.Types.ExternalCombiTimeTable failed at t = 0" in messages
+
+
+@needs_msl
+def test_a_model_with_external_objects_refuses_fmu_states_and_directional_derivatives(table_fmu):
+    """An external object keeps state of its own that an FMU state cannot hold, and an
+    external function without a derivative annotation cannot be differentiated: the FMU says
+    both (rather than a state that restores wrongly, or a derivative of zero)."""
+    from fmpy import read_model_description
+    description = read_model_description(table_fmu("TimeTable"))
+    for interface in (description.coSimulation, description.modelExchange):
+        assert not interface.canGetAndSetFMUstate
+        assert not interface.providesDirectionalDerivative
+
+
+@needs_msl
+def test_the_modelica_utilities_of_the_runtime_have_the_msls_prototypes(tmp_path):
+    """fmus/runtime/external/modelica_utilities.c compiled against the MSL's
+    ModelicaUtilities.h: a prototype that differs is a compiler error."""
+    from fmus import settings
+    sources = os.path.join(msl.REPO, msl.LIBRARY, "Modelica", "Resources", "C-Sources")
+    runtime = os.path.join(os.path.dirname(cache.__file__), "runtime")
+    (tmp_path / "settings.h").write_text(settings.c_header())
+    result = subprocess.run(
+        ["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-c", "-include",
+         os.path.join(sources, "ModelicaUtilities.h"), "-I", runtime,
+         "-I", os.path.join(runtime, "fmi2"), "-I", str(tmp_path),
+         os.path.join(runtime, "external", "modelica_utilities.c"), "-o",
+         str(tmp_path / "modelica_utilities.o")], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr

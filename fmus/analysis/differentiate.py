@@ -173,6 +173,12 @@ class _Differentiator:
             changes = [self.argument_derivative(a, formal) for a, formal in zip(e.args, fn.inputs)]
             if all(_all_zero(c) for c in changes):
                 return ZERO
+        if fn.external is not None:   # its body is C: only an annotation differentiates it
+            why = ("its derivative annotation does not apply (an input it declares "
+                   "zeroDerivative changes)" if fn.derivative is not None else
+                   "it has no derivative annotation (annotation(derivative = ...))")
+            raise NotDifferentiable(f"the external function {e.name} cannot be differentiated: "
+                                    f"{why}")
         body = inline(fn, e.args, e.output)
         if body is None and self.generated is not None:
             return self.forward_call(e, fn, changes)

@@ -27,8 +27,9 @@ _C_MATH = {"abs": "fabs", "sqrt": "sqrt", "sin": "sin", "cos": "cos", "tan": "ta
 _C_INT_MATH = {"abs": "int_abs", "min": "int_min", "max": "int_max", "sign": "int_sign",
                "div": "int_div", "mod": "int_mod", "rem": "int_rem"}
 _C_RELATION = {"<": "lt", "<=": "le", ">": "gt", ">=": "ge"}
-_ARRAY = {ir.REAL: "r", ir.INTEGER: "i", ir.BOOLEAN: "b"}
-_C_TYPE = {ir.REAL: "double", ir.INTEGER: "int", ir.BOOLEAN: "int"}
+_ARRAY = {ir.REAL: "r", ir.INTEGER: "i", ir.BOOLEAN: "b", ir.OBJECT: "objects"}
+_C_TYPE = {ir.REAL: "double", ir.INTEGER: "int", ir.BOOLEAN: "int", ir.STRING: "const char *",
+           ir.OBJECT: "void *"}
 
 HELPERS = r"""
 /* Integer and sign helpers: Modelica semantics, and no trap on a zero divisor. */
@@ -119,6 +120,7 @@ class CModel:
         self.slots = slots
         self.arrays = arrays
         self.used_functions: list = []
+        self.c_sources: list = []   # the C files of the external functions it calls
         self._function_names = CNames()
         self._local_names = CNames()     # of the function being printed
         self.used_accessors: list = []   # (function name, output, element) read one by one
@@ -190,6 +192,8 @@ class CModel:
         if isinstance(e, ir.Const):
             if e.type == ir.BOOLEAN:
                 return "1" if e.value else "0"
+            if e.type == ir.STRING:
+                return c_string(e.value)
             if e.type == ir.INTEGER:
                 return str(int(e.value))
             value = float(e.value)
@@ -325,6 +329,8 @@ class CModel:
         """The C function of a Modelica function.  It returns its first output if that is a
         scalar; every other output is written through a pointer parameter `<name>_out`
         (skipped when NULL)."""
+        if fn.external is not None:
+            return self.external_function(fn)
         local_types = {a.name: a for a in fn.inputs + fn.outputs + fn.locals}
         self._local_names = CNames()
         self._function_name = fn.name
@@ -372,6 +378,71 @@ class CModel:
                   "        model_log_error(m, \"function %s: a subscript is out of range at "
                   f"t = %.17g\", {c_string(fn.name)}, m->time);",
                   "    if (bad_subscript) *bad_in_caller = bad_subscript;"]
+        if returned is not None:
+            lines.append(f"    return {self.local(returned.name)};")
+        lines.append("}")
+        return "\n".join(lines)
+
+    def external_function(self, fn: ir.Function) -> str:
+        """The C function of an external function (MLS 12.9): the call of its C function
+        between external_enter and external_leave, so that a ModelicaError in it returns here
+        and fails the caller's evaluation (flag 2, logged).  A Real, Integer, Boolean or
+        enumeration is passed as double or int, a String as const char *, an array as a
+        pointer to its first element (sizes as size_t: size()), an output in the argument list
+        by its address; an external object that was not made is refused before the call."""
+        call = fn.external
+        local_types = {a.name: a for a in fn.inputs + fn.outputs}
+        self._local_names = CNames()
+        self._function_name = fn.name
+        returned = fn.outputs[0] if fn.outputs and not fn.outputs[0].ndims else None
+        written = [a for a in fn.outputs if a is not returned]
+        params = self.parameters(fn) + [f"{_C_TYPE[a.type]} *{self.out_pointer(a.name)}"
+                                        for a in written]
+        lines = [f"/* external function {fn.name} ({fn.location}): C function {call.c_name} */",
+                 f"static {_C_TYPE[returned.type] if returned else 'void'} "
+                 f"{self.function_name(fn.name)}({', '.join(params)}) {{"]
+        for a in fn.outputs:   # volatile: set after setjmp, read after a longjmp may come
+            lines.append(f"    {_C_TYPE[a.type]} volatile {self.local(a.name)} = 0;")
+        for a in fn.inputs:
+            if a.type == ir.OBJECT:
+                lines += [f"    if (!{self.local(a.name)}) {{",
+                          f"        model_log_error(m, \"function %s: the external object %s was not "
+                          f"made (its constructor failed)\", {c_string(fn.name)}, {c_string(a.name)});",
+                          "        *bad_in_caller = 2;",
+                          f"        return{' 0' if returned else ''};", "    }"]
+
+        def argument(e):
+            if isinstance(e, ir.Local):
+                formal = local_types[e.name]
+                if formal.ndims:   # an input (array outputs are refused by the translator)
+                    return f"({_C_TYPE[formal.type]} *){self.local(e.name)}"
+                if formal in fn.outputs:
+                    return f"&{self.local(e.name)}_c"
+                return self.local(e.name)
+            if isinstance(e, ir.Size):
+                return self.size(e.name, e.dim)
+            return self.expr(e, local_types)
+        text = f"{call.c_name}({', '.join(argument(a) for a in call.args)})"
+        if call.returns is not None:
+            text = f"{self.local(call.returns)}_c = {text}"
+        lines += ["    jmp_buf failed;",
+                  "    ExternalFrame saved;",
+                  "    if (setjmp(failed) == 0) {"]
+        lines += [f"        {_C_TYPE[a.type]} {self.local(a.name)}_c = 0;" for a in fn.outputs]
+        lines += ["        external_enter(m, &failed, &saved);",
+                  f"        {text};",
+                  "        external_leave(&saved);"]
+        lines += [f"        {self.local(a.name)} = {self.local(a.name)}_c;" for a in fn.outputs]
+        lines += [
+                  "    } else {   /* ModelicaError: logged */",
+                  "        external_leave(&saved);",
+                  f"        model_log_error(m, \"function %s failed at t = %.17g\", {c_string(fn.name)}, "
+                  "m->time);",
+                  "        *bad_in_caller = 2;",
+                  "    }"]
+        for a in written:
+            pointer = self.out_pointer(a.name)
+            lines.append(f"    if ({pointer}) *{pointer} = {self.local(a.name)};")
         if returned is not None:
             lines.append(f"    return {self.local(returned.name)};")
         lines.append("}")
@@ -909,8 +980,11 @@ def print_model_c(c: CModel, guid: str, eval_steps: list, init_steps,
     start_checks = c.start_checks(plan.start_checks) if plan is not None else []
     whens = c.when_clauses()
     assertions = c.assertions()
-    params = [f"    {c.var(name)} = {c.expr(c.model.variables[name].binding)};  "
+    params = [f"    replace_object(m, {c.slots[name].vr}, {c.expr(c.model.variables[name].binding)});  "
+              f"/* {c_comment(name)} */" if c.model.variables[name].type == ir.OBJECT else
+              f"    {c.var(name)} = {c.expr(c.model.variables[name].binding)};  "
               f"/* {c_comment(name)} */" for name in parameter_order]
+    destroy = _destroy_object(c, slots)   # (marks the destructors used: before the functions)
     guesses = [f"    {c.var(name)} = {c.expr(expr)};" for name, expr in start_guesses]
     return "\n".join(
         _preamble(c, slots, reduction, plan) + _modelica_functions(c) + residuals + assertions
@@ -919,7 +993,7 @@ def print_model_c(c: CModel, guid: str, eval_steps: list, init_steps,
         + _model_function("evaluate", evaluate + conditions, "evaluation",
                           "assertions(m, 0)" if assertions else "MODEL_OK")
         + _initialize(guesses, init, start_checks, bool(assertions))
-        + _model_function("fire_when_clauses", whens, "when-clauses", "MODEL_OK")
+        + _model_function("fire_when_clauses", whens, "when-clauses", "MODEL_OK") + destroy
         + _model_definition(c, slots, guid, max_block, solver_vrs, zero_columns, autonomous,
                             directional))
 
@@ -942,6 +1016,21 @@ def _preamble(c: CModel, slots: list, reduction, plan) -> list:
     return out + [""]
 
 
+def _destroy_object(c: CModel, slots: list) -> list:
+    """destroy_object(m, k): external object number k given to its class's destructor."""
+    objects = [s for s in slots if s.type == ir.OBJECT]
+    if not objects:
+        return []
+    out = ["static void destroy_object(ModelInstance *m, size_t k) {",
+           "    int bad_subscript = 0;   /* (a failed destructor has logged why) */",
+           "    switch (k) {"]
+    for s in objects:
+        destructor = c.model.destructors[c.model.variables[s.name].binding.name]
+        out.append(f"    case {s.vr}: {c.function_name(destructor)}(m, &bad_subscript, {s.macro}); "
+                   f"break;  /* {c_comment(s.name)} */")
+    return out + ["    default: break;", "    }", "    (void)bad_subscript;", "}", ""]
+
+
 def _modelica_functions(c: CModel) -> list:
     """The Modelica functions the printed code calls (and those they call), with their
     prototypes first and the array accessors they use."""
@@ -952,7 +1041,11 @@ def _modelica_functions(c: CModel) -> list:
         k += 1
     if not functions:
         return []
-    return (["/* ---- Modelica functions ---- */"] + [_prototype(f) for f in functions] + [""]
+    external = [c.model.functions[name].external for name in c.used_functions
+                if c.model.functions[name].external is not None]
+    c.c_sources = sorted({path for call in external for path in call.sources})
+    includes = sorted({call.include for call in external if call.include})
+    return (["/* ---- Modelica functions ---- */"] + includes + [_prototype(f) for f in functions] + [""]
             + [c.accessor(*key) for key in c.used_accessors] + functions + [""])
 
 
@@ -961,6 +1054,8 @@ def _set_start_values(c: CModel, slots: list, solver_vrs: tuple) -> list:
     parameters' defaults)."""
     out = ["", "static void set_start_values(ModelInstance *m) {"]
     for s in slots:
+        if s.type == ir.OBJECT:   # made by calculate_parameters
+            continue
         var = c.model.variables.get(s.name)
         value = "0"
         if var is not None and isinstance(var.start, ir.Const):
@@ -1052,7 +1147,8 @@ def _model_definition(c: CModel, slots: list, guid: str, max_block: int, solver_
          for a in model.assertions])
     defs.append(text)
     uses_terminal = any(_mentions_phase(e, "terminal") for e in _model_expressions(model))
-    counts = {t: sum(1 for s in slots if s.type == t) for t in (ir.REAL, ir.INTEGER, ir.BOOLEAN)}
+    counts = {t: sum(1 for s in slots if s.type == t)
+              for t in (ir.REAL, ir.INTEGER, ir.BOOLEAN, ir.OBJECT)}
     return [d for d in defs if d] + [
             "const ModelDefinition MODEL = {",
             f"    .guid = {c_string(guid)},",
@@ -1087,6 +1183,8 @@ def _model_definition(c: CModel, slots: list, guid: str, max_block: int, solver_
             f"    .no_directional = {c_string(directional[1])},",
             *([f"    .no_output_derivatives = {c_string(c.no_time_derivative)},"]
               if directional[0] is not None and getattr(c, "no_time_derivative", None) else []),
+            *([f"    .n_objects = {counts[ir.OBJECT]}, .destroy_object = destroy_object,"]
+              if counts[ir.OBJECT] else []),
             "};", ""]
 
 

@@ -104,14 +104,15 @@ def _entries(model: ir.FlatModel, roles: structure.Roles, slots: dict) -> tuple:
 
 def render(model: ir.FlatModel, roles: structure.Roles, slots: dict, identifier: str,
            guid: str, dependencies: dict, initial_dependencies: dict,
-           directional: bool = False, output_order: int = 0) -> str:
-    """The FMI 2.0 XML text.  slots: name -> codegen.VariableSlot (value references);
+           directional: bool = False, output_order: int = 0, c_sources=()) -> str:
+    """The FMI 2.0 XML text (c_sources: the C files of the external functions, listed with the
+    sources).  slots: name -> codegen.VariableSlot (value references);
     dependencies: name -> the states and inputs it depends on in continuous time;
     initial_dependencies: name -> the Knowns of initialization (inputs, initial="exact") it
     depends on; directional: model.c has directional derivatives; output_order: the
     maxOutputDerivativeOrder (1 where they have the time's derivative too, else 0)."""
     entries, index_of, units, display_units = _entries(model, roles, slots)
-    lines = (_root_and_interfaces(model, identifier, guid, directional, output_order)
+    lines = (_root_and_interfaces(model, identifier, guid, directional, output_order, c_sources)
              + _unit_definitions(units, display_units) + _type_definitions(model, slots)
              + _categories_and_experiment(model) + _model_variables(entries)
              + _model_structure(entries, index_of, roles, dependencies, initial_dependencies))
@@ -119,7 +120,7 @@ def render(model: ir.FlatModel, roles: structure.Roles, slots: dict, identifier:
 
 
 def _root_and_interfaces(model: ir.FlatModel, identifier: str, guid: str,
-                         directional: bool, output_order: int) -> list:
+                         directional: bool, output_order: int, c_sources=()) -> list:
     """The XML declaration, the fmiModelDescription element's opening tag, and the
     ModelExchange and CoSimulation elements with their capabilities and source files."""
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
@@ -128,10 +129,12 @@ def _root_and_interfaces(model: ir.FlatModel, identifier: str, guid: str,
                  description=model.description or None, generationTool=GENERATOR,
                  variableNamingConvention="structured",
                  numberOfEventIndicators=model.n_relations) + ">"]
-    interface = _attributes(modelIdentifier=identifier, canGetAndSetFMUstate="true",
-                            canSerializeFMUstate="true",
+    # an external object's own state is not in an FMU state (fmi2_api.c)
+    states = "false" if model.destructors else "true"
+    interface = _attributes(modelIdentifier=identifier, canGetAndSetFMUstate=states,
+                            canSerializeFMUstate=states,
                             providesDirectionalDerivative="true" if directional else "false")
-    sources = "".join(f'\n      <File name="{f}"/>' for f in source_files())
+    sources = "".join(f'\n      <File name="{f}"/>' for f in source_files(2, c_sources))
     # the histories of delay() record the accepted points of the importer's integrator
     lines.append(f"  <ModelExchange{interface}" + _attributes(
         completedIntegratorStepNotNeeded="false" if model.n_delays else "true")
@@ -382,8 +385,9 @@ def render_3(model: ir.FlatModel, roles: structure.Roles, slots: dict, identifie
                  fmiVersion="3.0", modelName=model.name, instantiationToken=token,
                  description=model.description or None, generationTool=GENERATOR_3,
                  variableNamingConvention="structured") + ">"]
-    common = dict(modelIdentifier=identifier, canGetAndSetFMUState="true",
-                  canSerializeFMUState="true",
+    states = "false" if model.destructors else "true"   # as in FMI 2.0
+    common = dict(modelIdentifier=identifier, canGetAndSetFMUState=states,
+                  canSerializeFMUState=states,
                   providesDirectionalDerivatives="true" if directional else "false")
     # the histories of delay() record the accepted points of the importer's integrator
     lines.append("  <ModelExchange" + _attributes(

@@ -48,10 +48,56 @@ def runtime_files(fmi_version: int = 2) -> list:
                   and (fmi_version == 3 or f != FMI3_API))
 
 
-def source_files(fmi_version: int = 2) -> list:
+def source_files(fmi_version: int = 2, c_sources=()) -> list:
     """The C files of an FMU's sources/ (the generated ones first), as listed in
-    modelDescription.xml (FMI 2.0) or sources/buildDescription.xml (FMI 3.0)."""
-    return model_files(fmi_version) + runtime_files(fmi_version)
+    modelDescription.xml (FMI 2.0) or sources/buildDescription.xml (FMI 3.0); c_sources: the
+    C sources of the model's external functions (library_files)."""
+    return model_files(fmi_version) + runtime_files(fmi_version) + library_files(c_sources)
+
+
+# The preprocessor definitions a library's C sources are compiled with in an FMU: no file
+# system (a table is given in the model, not read from a file; the MSL's sources then say so
+# with ModelicaError), and the MSL's placeholder for the user's table function usertab.
+C_DEFINITIONS = ("NO_FILE_SYSTEM", "DUMMY_FUNCTION_USERTAB")
+
+# The external functions' side of the runtime: ModelicaUtilities.h for their C sources.
+EXTERNAL = os.path.join(RUNTIME, "external")
+MODELICA_UTILITIES = "modelica_utilities.c"
+LIBRARY_PREFIX = "library_"   # a library C source's file in sources/: its definitions, then it
+
+
+def library_files(c_sources) -> list:
+    """The compiled C files of an FMU's sources/ for the C sources of its external functions
+    (paths): modelica_utilities.c and, per source F.c, library_F.c: the definitions the FMU
+    compiles it with (C_DEFINITIONS), then its text.  None for a
+    model without external functions."""
+    if not c_sources:
+        return []
+    return [MODELICA_UTILITIES] + [LIBRARY_PREFIX + os.path.basename(p) for p in c_sources]
+
+
+def write_library_sources(directory: str, c_sources) -> None:
+    """Writes into directory the C sources of the external functions, each as library_F.c
+    (library_files), with the headers of their folders and modelica_utilities.c.
+    Raises BuildError for two sources of one name."""
+    names = [os.path.basename(p) for p in c_sources]
+    if len(set(names)) != len(names):
+        raise BuildError(f"two C sources of external functions have the same name: {names}")
+    if not c_sources:
+        return
+    shutil.copy(os.path.join(EXTERNAL, MODELICA_UTILITIES), directory)
+    for path in c_sources:
+        folder = os.path.dirname(path)
+        for header in sorted(f for f in os.listdir(folder) if f.endswith(".h")):
+            if not os.path.exists(os.path.join(directory, header)):
+                shutil.copy(os.path.join(folder, header), directory)
+        with open(path, encoding="utf-8", errors="replace") as f:
+            text = f.read()
+        with open(os.path.join(directory, LIBRARY_PREFIX + os.path.basename(path)), "w") as f:
+            f.write(f"/* {os.path.basename(path)}, a C source of the model's external functions, "
+                    "as the FMU compiles it: the definitions below, then its text */\n"
+                    + "".join(f"#define {d} 1\n" for d in C_DEFINITIONS)
+                    + f'#line 1 "{os.path.basename(path)}"\n' + text)
 
 
 def _headers(fmi_version: int = 2) -> list:
@@ -144,13 +190,24 @@ def compiler_identity() -> str:
     return _compiler_identities[compiler]
 
 
+def _object_sources(source_dir: str) -> list:
+    """The C files of source_dir compiled once per compiler, flags and sources: the runtime's,
+    then those of the external functions (library_files)."""
+    return runtime_files(_version_of(source_dir)) + sorted(
+        f for f in os.listdir(source_dir)
+        if f == MODELICA_UTILITIES or (f.startswith(LIBRARY_PREFIX) and f.endswith(".c")))
+
+
 def _compile_objects(source_dir: str, flags: list, directory: str) -> list:
-    """Compiles the runtime's C files of source_dir into object files in directory, side by
-    side; returns their paths in the order of runtime_files()."""
+    """Compiles the runtime's C files of source_dir (and the external functions' sources)
+    into object files in directory, side by side; returns their paths in the order of
+    _object_sources().  A library's own source is compiled without warnings: they are its
+    authors' to read, not the model's."""
     objects, commands = [], []
-    for name in runtime_files(_version_of(source_dir)):
+    for name in _object_sources(source_dir):
         objects.append(os.path.join(directory, os.path.splitext(name)[0] + ".o"))
-        commands.append([_compiler(), "-c", *flags, "-I", source_dir, "-o", objects[-1],
+        quiet = ["-w"] if name.startswith(LIBRARY_PREFIX) else []
+        commands.append([_compiler(), "-c", *flags, *quiet, "-I", source_dir, "-o", objects[-1],
                          os.path.join(source_dir, name)])
     _run_compiler(commands, "the runtime")
     return objects
@@ -191,7 +248,7 @@ def runtime_objects(source_dir: str, flags: list, work: str) -> list:
     folder = _cache_folder(os.path.join(root, "runtime", key.hexdigest()[:20]),
                            lambda fresh: _compile_objects(source_dir, flags, fresh))
     return [os.path.join(folder, os.path.splitext(name)[0] + ".o")
-            for name in runtime_files(_version_of(source_dir))]
+            for name in _object_sources(source_dir)]
 
 
 def compile_sources(source_dir: str, output: str, flags: list = CFLAGS) -> str:
@@ -205,12 +262,13 @@ def compile_sources(source_dir: str, output: str, flags: list = CFLAGS) -> str:
     with tempfile.TemporaryDirectory(prefix="fmus-objects-") as work:
         objects = runtime_objects(source_dir, flags, work)
         compiled = [model_object(source_dir, name, flags, work) for name in model_files(version)]
-        link = []
+        # every symbol defined: an external function whose C source is missing fails here
+        link = ["-Wl,-z,defs"] if platform.system() == "Linux" else []
         if version == 3 and platform.system() == "Linux":
             script = os.path.join(work, "fmi3.map")
             with open(script, "w") as f:
                 f.write("{ global: fmi3*; local: *; };\n")
-            link = [f"-Wl,--version-script={script}"]
+            link.append(f"-Wl,--version-script={script}")
         linked = _run_compiler([[_compiler(), "-shared", *flags, "-o", output,
                                  *[o for o, _ in compiled], *objects, *link, "-lm"]],
                                "the generated sources")
@@ -305,7 +363,7 @@ def _all_or_none(paths: list):
 
 def write_fmu(identifier: str, model_c: str, model_description: str, output: str,
               *, compile_binary: bool = True, texts: dict = None, fmi_version: int = 2,
-              model_fmi3_c: str = None) -> None:
+              model_fmi3_c: str = None, c_sources=()) -> None:
     """Writes the FMU to `output`, and the text files `texts` ({path: text}) with it, all or none
     (a failed or interrupted build leaves every file as it was).  The sources are compiled in
     any case, so that an FMU whose sources do not build is never written; compile_binary=False
@@ -323,8 +381,9 @@ def write_fmu(identifier: str, model_c: str, model_description: str, output: str
                 with open(os.path.join(sources, MODEL_FMI3), "w") as f:
                     f.write(model_fmi3_c)
                 with open(os.path.join(sources, BUILD_DESCRIPTION), "w") as f:
-                    f.write(build_description_3(identifier, source_files(3)))
+                    f.write(build_description_3(identifier, source_files(3, c_sources)))
             write_runtime_sources(sources, fmi_version)
+            write_library_sources(sources, c_sources)
             binary = os.path.join(work, identifier + (".dll" if os.name == "nt" else
                                                       ".dylib" if platform.system() == "Darwin" else ".so"))
             compile_sources(sources, binary)

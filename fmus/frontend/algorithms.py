@@ -14,6 +14,8 @@ from .nodes import (
     tag,
 )
 
+CHECKED = "fmus_checked"   # the output given to a function without outputs (checks())
+
 
 class Algorithms:
     """Methods of the translator (`translator.Translator`); they use its state and each other."""
@@ -93,10 +95,7 @@ class Algorithms:
     def function(self, name: str, fn: dict) -> ir.Function:
         ctx = Context(where=self.sources.location(first_span(fn)))
         if fn.get("external"):
-            self.unsupported(f"external function {name} (an FMU of the exporter is self-contained "
-                             "C and cannot link the function's library)", ctx)
-        if not fn["outputs"]:
-            self.unsupported(f"function {name} without outputs", ctx)
+            return self.external_function(name, fn, ctx)
         function = ir.Function(name=name, inputs=[], outputs=[], locals=[], body=[],
                                location=ctx.where)
         fctx = ctx.but(function=function, no_event=True)
@@ -120,18 +119,30 @@ class Algorithms:
                 body.append(ir.Statement("assign", ir.Local(local.name),
                                          self.expr(a["default"], fctx)))
         function.body = body + self.statements(fn["body"], fctx)
+        if not fn["outputs"]:
+            # A pure function without outputs only checks its inputs (its asserts): it is given
+            # one, true where the checks pass, so that a call is a condition (checks()).
+            function.outputs.append(ir.FunctionArg(CHECKED, ir.BOOLEAN, 0))
+            function.body.append(ir.Statement("assign", ir.Local(CHECKED), ir.Const(True, ir.BOOLEAN)))
         first_order = [d for d in fn.get("derivatives", []) if d.get("order", 1) == 1]
         if first_order:
             function.derivative = (first_order[0]["derivative_function"]["name"],
                                    tuple(first_order[0]["inputs"]))
         return function
 
-    def function_arg(self, a: dict, ctx: Context) -> ir.FunctionArg:
+    def function_arg(self, a: dict, ctx: Context, external: bool = False) -> ir.FunctionArg:
+        """An input, output or local of a function; an external one's may be a String or an
+        external object too."""
         tname = a["type_name"]
         if (a.get("effective_type") or {}).get("canonical_type") in self.flat.get(
                 "enumeration_type_roots", []):
             tname = ir.INTEGER   # an enumeration: its ordinal
-        if tname not in (ir.REAL, ir.INTEGER, ir.BOOLEAN):
+        if external and a.get("type_class") == "Class" and any(
+                self.flat.get("functions", {}).get(c, {}).get("external")
+                for c in _scopes(tname, ctx.function.name)):
+            tname = ir.OBJECT   # its constructor is the external function of the class's name
+        if not (tname in (ir.REAL, ir.INTEGER, ir.BOOLEAN) or (
+                external and tname in (ir.STRING, ir.OBJECT))):
             self.unsupported(f"function argument {a['name']} of type {tname}", ctx)
         shape = []
         for s in a.get("shape_expr", []):
@@ -293,6 +304,32 @@ class Algorithms:
                     return a.type
         return self.type_of(value)
 
+    def checks(self, section: dict, initial: bool) -> list:
+        """The assertions an algorithm section that assigns no variable stands for: each
+        statement a call of a function without outputs (`isValidTable(table)` of
+        Blocks.Sources.BooleanTable), whose asserts (in the call, with their messages) fail the
+        evaluation; checked where the model is evaluated, or in the initialization only for an
+        initial algorithm."""
+        where = self.sources.location(section.get("span"))
+        ctx = Context(where=where, no_event=True)
+        result = []
+        for statement in section["statements"]:
+            kind, body = tag(statement)
+            name = body.get("comp", {}).get("name") if kind == "FunctionCall" else None
+            fn = self.flat.get("functions", {}).get(name) if name else None
+            if fn is None or fn["outputs"] or fn.get("external"):
+                self.unsupported("an algorithm section that assigns no variable, other than "
+                                 "calls of functions without outputs", ctx, statement)
+            if self.asserts_only(name):
+                self.unsupported(f"call of {name} in an algorithm section that assigns no "
+                                 "variable", ctx, statement)
+            called, args = self.call_arguments({"name": body["comp"], "args": body["args"]},
+                                               ctx, statement)
+            result.append(ir.Assertion(ir.FunctionCall(called.name, args, 0),
+                                       f"the checks of {name} failed", False, initial,
+                                       self.sources.location(first_span(statement)) or where))
+        return result
+
     def asserts_only(self, name: str) -> bool:
         """Whether the model's function `name` has no outputs and a body of assertions only
         (Modelica.Utilities.Streams.error: `assert(false, string)`)."""
@@ -451,3 +488,12 @@ def _reads_any(node, names=None) -> bool:
     if isinstance(node, list):
         return any(_reads_any(v, names) for v in node)
     return False
+
+
+
+def _scopes(type_name: str, function: str):
+    """The full names a class that a function names type_name may have, innermost first
+    (Modelica's lookup from the function's scope outwards)."""
+    parts = function.split(".")
+    for k in range(len(parts), -1, -1):
+        yield ".".join(parts[:k] + [type_name])

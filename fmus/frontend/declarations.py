@@ -59,6 +59,10 @@ class Declarations:
             self.unsupported(f"Clock variable {name}: synchronous (clocked) equations are not "
                              "supported by the exporter (rumoca flattens them, but the FMU has "
                              "no clocked partitions)", ctx)
+        if canonical not in self._type_names and self.object_class(name) is not None:
+            if tag(var["variability"])[0] != "Parameter" or var["dims"]:
+                self.unsupported(f"external object {name} that is not a scalar parameter", ctx)
+            return ir.OBJECT, "parameter", "local", (), [name]
         if canonical not in self._type_names:
             self.unsupported(f"variable {name} of a type other than Real, Integer, Boolean or an "
                              "enumeration", ctx)

@@ -300,35 +300,71 @@ class Expressions:
         be taken (MLS 3.6.5 evaluates the branch selected): `if i == n then 0 else T[i + 1]`
         in a for-equation.  A branch that raises it is dropped if its condition, or an earlier
         one's, is decided when the model is translated (constants and parameters, which then
-        become structural), and is refused otherwise."""
+        become structural), and is refused otherwise.  So is a branch with a construct the
+        exporter refuses (a String function of `if tableOnFile then ... else false`)."""
         counts = self.event_counts()
         branches = list(body["branches"]) + [(None, body["else_branch"])]
         try:
             return self.if_value(branches, ctx, node)
-        except OutOfRange as exc:
+        except ModelError as exc:   # out of range, or a construct refused, in some branch
             error = exc
+        # deciding conditions makes their parameters structural: only if that drops a branch
+        # the exporter refused (else the error is the model's, and nothing is changed)
+        before = set(self.structural), dict(self._known)
         self.set_event_counts(counts)   # the branches are translated again, numbered anew
         live = []
         for c, v in branches:
             if c is None:
                 live.append((c, v))
                 break
-            taken = self.decided(self.expr(c, ctx), ctx, node)
+            taken = self.decided_node(c, ctx, node)
             if taken is True:      # this branch is the value: the later ones are never taken
                 live.append((None, v))
                 break
             if taken is None:
                 live.append((c, v))
         self.set_event_counts(counts)
+        refused = not isinstance(error, OutOfRange)
+        if refused and len(live) == len(branches):
+            self.structural, self._known = before
+            raise error
         try:
             return self.if_value(live, ctx, node)
-        except OutOfRange:
+        except ModelError as again:
+            if refused:
+                self.structural, self._known = before
+                raise error from None
+            if not isinstance(again, OutOfRange):
+                raise
             raise ModelError(f"{error}, in a branch of an if-expression that may be taken (its "
                              "condition is known only at run time)") from None
 
+    def decided_node(self, c, ctx, node):
+        """decided() of the condition node c, each side of its `and` and `or` on its own: a
+        side the exporter refuses is undecided (`tableOnFile and not isEmpty(fileName)` is
+        false with tableOnFile = false, whatever isEmpty takes)."""
+        kind, body = tag(c)
+        if kind == "Binary" and body["op"] in ("And", "Or"):
+            sides = [self.decided_node(body[k], ctx, node) for k in ("lhs", "rhs")]
+            deciding = body["op"] == "Or"
+            if deciding in sides:
+                return deciding
+            return None if None in sides else not deciding
+        try:
+            return self.decided(self.expr(c, ctx), ctx, node)
+        except ModelError:
+            return None
+
     def decided(self, condition, ctx, node):
         """The value of a condition made of constants and parameters (evaluated when the model
-        is translated), or None if it depends on anything else."""
+        is translated), or None if it depends on anything else.  `a and b` is false where one
+        side is decided false, `a or b` true where one is decided true, whatever the other."""
+        if isinstance(condition, ir.Op) and condition.op in ("and", "or"):
+            sides = [self.decided(a, ctx, node) for a in condition.args]
+            deciding = condition.op == "or"   # the value one side decides the whole by
+            if deciding in sides:
+                return deciding
+            return None if None in sides else not deciding
         for n in ir.walk(condition):
             if isinstance(n, ir.Ref):
                 var = self.variables.get(n.name)
@@ -347,9 +383,16 @@ class Expressions:
         values = [self.value(v, ctx) for _, v in branches]
         if not conditions:
             return values[0]
-        if any(_is_string(v) for v in values):
-            self.fail("an if-expression with String values (String parameters can be "
-                      "compared and joined with +)", ctx, node)
+        if any(_is_string(v) for v in values):   # Strings are known at translation: so is which
+            for condition, value in zip(conditions, values):
+                taken = self.decided(condition, ctx, node)
+                if taken is None:
+                    self.fail("an if-expression with String values whose condition is known "
+                              "only at run time (Strings are evaluated when the model is "
+                              "translated)", ctx, node)
+                if taken:
+                    return value
+            return values[-1]
 
         def choose(*chosen):
             return ir.If(tuple(zip(conditions, chosen[:-1])), chosen[-1])
@@ -366,8 +409,10 @@ class Expressions:
             if name in self._translating:
                 self.unsupported(f"recursive function {name}", ctx, node)
             self._translating.add(name)
-            self.functions[name] = self.function(name, self.flat["functions"][name])
-            self._translating.discard(name)
+            try:   # (a refusal inside a branch never taken is dropped: expr_If)
+                self.functions[name] = self.function(name, self.flat["functions"][name])
+            finally:
+                self._translating.discard(name)
         return self.functions.get(name)
 
     def call_arguments(self, body, ctx, node):
@@ -490,6 +535,26 @@ class Expressions:
         return arrays.Array((count,), tuple(
             ir.Const(start + k * step, ir.INTEGER) if integer else ir.Const(float(start + k * step))
             for k in range(count)))
+
+    def expr_ArrayComprehension(self, body, ctx, node):
+        """{e for i in range} (MLS 10.4.2.1): the vector of e at each value of i, a range
+        known when the model is translated (its parameters become structural)."""
+        if ctx.function is not None or len(body["indices"]) != 1 or body.get("filter"):
+            self.unsupported("an array comprehension other than {e for i in range} outside "
+                             "functions", ctx, node)
+        index = body["indices"][0]
+        values = self.value(index["range"], ctx)
+        if not isinstance(values, arrays.Array) or len(values.shape) != 1 or not all(
+                isinstance(v, ir.Const) and v.type == ir.INTEGER for v in values.items):
+            self.unsupported("an array comprehension over other than an Integer range", ctx, node)
+        items = []
+        for v in values.items:
+            value = self.value(body["expr"], ctx.but(binders={**(ctx.binders or {}),
+                                                              index["name"]: v.value}))
+            if isinstance(value, arrays.Array):
+                self.unsupported("an array comprehension of arrays", ctx, node)
+            items.append(value)
+        return arrays.Array((len(items),), tuple(items))
 
     def expr_Index(self, body, ctx, node):
         if ctx.function is not None:

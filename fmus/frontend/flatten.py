@@ -240,8 +240,8 @@ def _rumoca_with_libraries(path: str, model_name: str, files: list, original,
 
 def _refuse_external_object(path: str, model_name: str, error, original):
     """Raises ModelError naming a component of the model whose class is an external object,
-    if there is one (rumoca's `error` appended): the exporter does not take external objects,
-    and rumoca 0.10.2 fails on them or miscounts the equations (a parameter bound to a function
+    if there is one (rumoca's `error` appended): rumoca 0.10.2 fails on some of them or
+    miscounts the equations (a parameter bound to a function
     of one, `mu0 = getTable1DValueNoDer2(tableID, 1, 0)` in MSL's Clutch, is counted as an
     equation and not as an unknown).  Returns if there is none."""
     found = modifiers.external_object(model_name, SourceIndex.of(path))
@@ -249,10 +249,9 @@ def _refuse_external_object(path: str, model_name: str, error, original):
         return
     instance, class_name, where = found
     raise ModelError(
-        f"{original(where)}: {instance}: unsupported construct: an external object "
-        f"({class_name} extends ExternalObject, MLS 12.9.7); the exporter takes neither external "
-        f"objects nor external functions (an FMU it builds is self-contained), and rumoca "
-        f"{rumoca.version()} cannot compile {model_name} with it:\n{original(str(error))}") from None
+        f"{original(where)}: {instance}: rumoca {rumoca.version()} cannot compile {model_name} "
+        f"with this external object ({class_name} extends ExternalObject, MLS 12.9.7):\n"
+        f"{original(str(error))}") from None
 
 
 _PAD = "fmus_balance_padding"

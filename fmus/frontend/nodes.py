@@ -57,6 +57,11 @@ class Sources:
         found = self._files.get(span.get("source")) if span else None
         return found[0] if found else None
 
+    def file_text(self, span) -> str | None:
+        """The text of the file a span is in (None if it is not known)."""
+        found = self._files.get(span.get("source")) if span else None
+        return found[1] if found else None
+
     def text(self, span) -> str | None:
         """The source text a span covers (None if its file is not known)."""
         found = self._files.get(span.get("source")) if span else None
@@ -160,7 +165,7 @@ class AlgorithmSection:
 
 
 
-_STRING = "String"   # type of a String constant while it is evaluated (never in the IR)
+_STRING = ir.STRING   # a String constant: evaluated, or an external function's argument
 
 
 def _assigned_before_read(statements: list, local: str) -> bool:

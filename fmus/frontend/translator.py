@@ -11,6 +11,7 @@ from .builtin_calls import BuiltinCalls
 from .declarations import Declarations
 from .equations import Equations
 from .expressions import Expressions
+from .external import ExternalFunctions
 from .nodes import (
     Context,
     Sources,
@@ -18,7 +19,8 @@ from .nodes import (
 )
 
 
-class Translator(Declarations, Equations, Algorithms, Expressions, BuiltinCalls):
+class Translator(Declarations, Equations, Algorithms, ExternalFunctions, Expressions,
+                 BuiltinCalls):
     def __init__(self, flat: dict, sources: Sources, model_name: str, source_index=None):
         self.flat = flat
         self.sources = sources
@@ -58,8 +60,12 @@ class Translator(Declarations, Equations, Algorithms, Expressions, BuiltinCalls)
 
     def model(self) -> ir.FlatModel:
         flat = self.flat
-        for name in flat.get("functions", {}):
-            if not self.asserts_only(name):   # those are inlined where they are called
+        for name, fn in flat.get("functions", {}).items():
+            # assertion functions are inlined where they are called; one that takes a String
+            # is translated where it is called (the String function of a branch never taken,
+            # `if tableOnFile then isEmpty(fileName) ...`, is not refused)
+            if not self.asserts_only(name) and not any(
+                    a["type_name"] == ir.STRING for a in fn["inputs"] + fn["outputs"]):
                 self.translated_function(name, Context())
         if self.source_index is not None:
             # rumoca 0.10.2 loses or overrides bindings and attributes of nested
@@ -86,19 +92,32 @@ class Translator(Declarations, Equations, Algorithms, Expressions, BuiltinCalls)
         equations += self.equations(flat["equations"], flat.get("structured_equations") or [])
         initial = self.equations(flat.get("initial_equations") or [],
                                  flat.get("initial_structured_equations") or [])
+        checks = []   # sections that assign nothing: the assertions of their calls
         for k, section in enumerate(flat.get("algorithms") or []):
-            equations += self.algorithm(section, f"algorithm{k + 1}")
+            if section["outputs"]:
+                equations += self.algorithm(section, f"algorithm{k + 1}")
+            else:
+                checks += self.checks(section, False)
         for k, section in enumerate(flat.get("initial_algorithms") or []):
-            initial += self.algorithm(section, f"initial_algorithm{k + 1}")
+            if section["outputs"]:
+                initial += self.algorithm(section, f"initial_algorithm{k + 1}")
+            else:
+                checks += self.checks(section, True)
         conditions: list = []
         whens = [self.when_clause(chain, conditions) for chain in flat.get("when_chains", [])]
         assertions = [self.assertion(a, False) for a in flat.get("assert_equations") or []]
         assertions += [self.assertion(a, True)
                        for a in flat.get("initial_assert_equations") or []]
+        assertions += checks
         for var in self.variables.values():
             if var.variability == "parameter" and var.binding is not None \
                     and var.fixed is not False:   # with fixed = false, an initial equation
                 self.check_parameter_binding(var)
+        destructors = {}
+        for var in self.variables.values():
+            if var.type == ir.OBJECT:
+                constructor = var.binding.name
+                destructors[constructor] = self.destructor(constructor, Context(where=var.location))
         for name in self.structural:
             var = self.variables[name]
             var.variability, var.binding = "constant", None
@@ -112,4 +131,5 @@ class Translator(Declarations, Equations, Algorithms, Expressions, BuiltinCalls)
             experiment=self.source_index.experiment(self.model_name) if self.source_index else {},
             n_time_events=self.n_time_events, n_samples=self.n_samples, n_delays=self.n_delays,
             terminate_messages=self.terminate_messages,
-            n_algorithm_conditions=self.n_algorithm_conditions, assertions=assertions)
+            n_algorithm_conditions=self.n_algorithm_conditions, assertions=assertions,
+            destructors=destructors)

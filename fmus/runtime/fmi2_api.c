@@ -205,6 +205,21 @@ static void *carve(char **cursor, size_t count, size_t size) {
     return p;
 }
 
+/* External objects: each is made by calculate_parameters() and destroyed here (at a reset and
+ * when the instance is freed) or when it is made again. */
+static void destroy_objects(ModelInstance *m) {
+    for (size_t k = 0; m->objects && k < MODEL.n_objects; k++)
+        if (m->objects[k]) {
+            MODEL.destroy_object(m, k);
+            m->objects[k] = NULL;
+        }
+}
+
+void replace_object(ModelInstance *m, size_t k, void *object) {
+    if (m->objects[k]) MODEL.destroy_object(m, k);
+    m->objects[k] = object;
+}
+
 static void reset_instance(ModelInstance *m) {
     RuntimeData *rt = RUNTIME(m);
     memset(rt->persistent, 0, rt->persistent_size);
@@ -235,12 +250,15 @@ static void reset_instance(ModelInstance *m) {
     memset(&rt->count, 0, sizeof(rt->count));
     memset(rt->range_warned, 0, MODEL.n_reals + MODEL.n_integers);
     memset(rt->assertion_warned, 0, MODEL.n_assertions);
+    destroy_objects(m); /* made again from the parameters by the next initialisation */
     MODEL.set_start_values(m);
 }
 
 static void free_instance(ModelInstance *m) {
     const fmi2CallbackFunctions *cb = m->callbacks;
     RuntimeData *rt = RUNTIME(m);
+    destroy_objects(m);
+    cb->freeMemory(m->objects);
     if (rt) {
         cb->freeMemory(rt->persistent);
         cb->freeMemory(rt->scratch);
@@ -395,7 +413,9 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     m->instance_name = name_copy;
     m->solver = functions->allocateMemory(1, sizeof(RuntimeData));
     if (m->solver) allocate_blocks(m);
-    if (!name_copy || !m->solver || !RUNTIME(m)->persistent || !RUNTIME(m)->scratch) {
+    if (MODEL.n_objects) m->objects = functions->allocateMemory(MODEL.n_objects, sizeof(void *));
+    if (!name_copy || !m->solver || !RUNTIME(m)->persistent || !RUNTIME(m)->scratch ||
+        (MODEL.n_objects && !m->objects)) {
         functions->logger(functions->componentEnvironment, name, fmi2Error, LOG_ERROR, "%s",
                           "fmi2Instantiate: out of memory");
         free_instance(m);
@@ -1102,8 +1122,20 @@ static FmuState *state_buffer(ModelInstance *m, const char *function, fmi2FMUsta
     return s;
 }
 
+/* External objects keep state of their own (a table's current interval and next event), which
+ * an FMU state does not hold: such a model cannot get and set its state (its
+ * modelDescription.xml says so). */
+static int objects_refuse_state(ModelInstance *m, const char *function) {
+    if (!MODEL.n_objects) return 0;
+    log_message(m, fmi2Error, LOG_STATUS_ERROR, "%s: the model has external objects (MLS 12.9.7), "
+                "whose own state an FMU state cannot hold (canGetAndSetFMUstate is false)",
+                function);
+    return 1;
+}
+
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     CHECK("fmi2GetFMUstate", ALL_STATES, ANY_TYPE);
+    if (objects_refuse_state(m, "fmi2GetFMUstate")) return fmi2Error;
     if (null_argument(m, "fmi2GetFMUstate", "FMUstate", FMUstate)) return fmi2Error;
     FmuState *s = state_buffer(m, "fmi2GetFMUstate", FMUstate);
     if (!s) return fmi2Error;
@@ -1114,6 +1146,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     CHECK("fmi2SetFMUstate", ALL_STATES, ANY_TYPE);
+    if (objects_refuse_state(m, "fmi2SetFMUstate")) return fmi2Error;
     if (null_argument(m, "fmi2SetFMUstate", "FMUstate", FMUstate) ||
         !valid_state(m, "fmi2SetFMUstate", FMUstate) ||
         !acceptable_state(m, "fmi2SetFMUstate", FMUstate))

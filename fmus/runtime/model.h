@@ -13,6 +13,7 @@
 #ifndef FMU_MODEL_H
 #define FMU_MODEL_H
 
+#include <setjmp.h>
 #include <stddef.h>
 #include "fmi2Functions.h"
 #include "settings.h" /* generated from fmus/settings.py: solver methods, log categories */
@@ -117,6 +118,12 @@ typedef struct {
     /* Why directional() has no time derivative (it takes the time as constant), so that there
      * are no output derivatives; NULL: it has, where there is directional(). */
     const char *no_output_derivatives;
+
+    /* External objects (MLS 12.9.7), m->objects[0 .. n_objects-1]: calculate_parameters()
+     * makes each with its constructor (replace_object); destroy_object(m, k) frees number k
+     * with its destructor.  0 and NULL: the model has none. */
+    size_t n_objects;
+    void (*destroy_object)(ModelInstance *m, size_t k);
 } ModelDefinition;
 
 extern const ModelDefinition MODEL;
@@ -150,6 +157,7 @@ struct ModelInstance {
      * after the equations are evaluated, so pre() already holds what they assigned). */
     double *before_r;
     int *before_i, *before_b;
+    void **objects;         /* external objects (NULL until made), by number */
     double *z;              /* event indicators, one per relation */
     int *rel;               /* frozen relation values, one per relation */
     int *cond, *pre_cond;   /* when-conditions now and at the previous event iteration */
@@ -248,6 +256,21 @@ int check_fixed_start(ModelInstance *m, const char *name, double value, double s
  * singular there. */
 int solve_directional(ModelInstance *m, const char *description, size_t n, double *a,
                       double *b);
+
+/* In calculate_parameters(): external object k is `object` from now on (NULL: its
+ * constructor failed); the one it replaces, if any, is destroyed first. */
+void replace_object(ModelInstance *m, size_t k, void *object);
+
+/* An external function's call (the generated wrapper of each): external_enter() before the C
+ * function is called, external_leave(saved) after it returns or after ModelicaError jumped back
+ * to `target` (modelica_utilities.c: the ModelicaUtilities.h interface of the C sources). */
+typedef struct {
+    ModelInstance *instance;
+    jmp_buf *target;
+    void **strings; /* what ModelicaAllocateString gave during the call */
+} ExternalFrame;
+void external_enter(ModelInstance *m, jmp_buf *target, ExternalFrame *saved);
+void external_leave(const ExternalFrame *saved);
 
 /* Logs through the importer's logger callback (category LOG_ERROR for MODEL_ERROR paths). */
 void model_log_error(ModelInstance *m, const char *format, ...);

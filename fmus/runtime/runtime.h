@@ -19,6 +19,7 @@
 #define FMU_RUNTIME_H
 
 #include <float.h>
+#include <setjmp.h> /* before the pragma below: longjmp is the C library's */
 #include <stdarg.h>
 #include "fmi2Functions.h" /* first, so the fmi2 functions keep their default visibility */
 
