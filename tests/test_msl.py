@@ -505,15 +505,24 @@ def test_an_error_in_a_librarys_c_code_fails_the_initialisation_with_its_message
 
 
 @needs_msl
-def test_a_model_with_external_objects_refuses_fmu_states_and_directional_derivatives(table_fmu):
+def test_a_model_with_external_objects_refuses_fmu_states_and_directional_derivatives(
+        table_fmu, capfd):
     """An external object keeps state of its own that an FMU state cannot hold, and an
     external function without a derivative annotation cannot be differentiated: the FMU says
-    both (rather than a state that restores wrongly, or a derivative of zero)."""
+    both (rather than a state that restores wrongly, or a derivative of zero), and
+    fmi2GetFMUstate returns fmi2Error with the reason."""
     from fmpy import read_model_description
-    description = read_model_description(table_fmu("TimeTable"))
+    from slave import Slave
+    fmu = table_fmu("TimeTable")
+    description = read_model_description(fmu)
     for interface in (description.coSimulation, description.modelExchange):
         assert not interface.canGetAndSetFMUstate
         assert not interface.providesDirectionalDerivative
+    instance = Slave(fmu)
+    with pytest.raises(Exception, match="fmi2GetFMUstate"):
+        instance.fmu.getFMUstate()
+    assert "the model has external objects (MLS 12.9.7)" in capfd.readouterr().out
+    instance.close()
 
 
 @needs_msl

@@ -345,11 +345,8 @@ class Expressions:
         false with tableOnFile = false, whatever isEmpty takes)."""
         kind, body = tag(c)
         if kind == "Binary" and body["op"] in ("And", "Or"):
-            sides = [self.decided_node(body[k], ctx, node) for k in ("lhs", "rhs")]
-            deciding = body["op"] == "Or"
-            if deciding in sides:
-                return deciding
-            return None if None in sides else not deciding
+            return _either([self.decided_node(body[k], ctx, node) for k in ("lhs", "rhs")],
+                           body["op"] == "Or")
         try:
             return self.decided(self.expr(c, ctx), ctx, node)
         except ModelError:
@@ -360,11 +357,8 @@ class Expressions:
         is translated), or None if it depends on anything else.  `a and b` is false where one
         side is decided false, `a or b` true where one is decided true, whatever the other."""
         if isinstance(condition, ir.Op) and condition.op in ("and", "or"):
-            sides = [self.decided(a, ctx, node) for a in condition.args]
-            deciding = condition.op == "or"   # the value one side decides the whole by
-            if deciding in sides:
-                return deciding
-            return None if None in sides else not deciding
+            return _either([self.decided(a, ctx, node) for a in condition.args],
+                           condition.op == "or")
         for n in ir.walk(condition):
             if isinstance(n, ir.Ref):
                 var = self.variables.get(n.name)
@@ -642,3 +636,11 @@ class Expressions:
         origin = ir.ArrayArg(name, shape[1:], row) if row is not None else None
         return arrays.Array(tuple(kept), items, origin)
 
+
+def _either(sides: list, deciding: bool):
+    """The value of `a or b` (deciding True) or `a and b` (deciding False) from its sides'
+    decided values (True, False, None: undecided): `deciding` if one side is, None if one side
+    is undecided and none decides it, the other value otherwise."""
+    if deciding in sides:
+        return deciding
+    return None if None in sides else not deciding

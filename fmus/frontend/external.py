@@ -56,9 +56,10 @@ class ExternalFunctions:
         """An argument of the C call: an input or output of the function (Local), size(a, k),
         or an expression of them."""
         kind, body = tag(node)
-        if kind == "VarRef" and not body["subscripts"]:
+        if kind == "VarRef" and not body["subscripts"] and body["name"]["name"] in {
+                a.name for a in ctx.function.inputs + ctx.function.outputs}:
             return ir.Local(body["name"]["name"])
-        return self.expr(node, ctx.but(argument=False))
+        return self.expr(node, ctx.but(argument=False))   # (refuses any other name)
 
     def annotation_text(self, value, name: str, ctx: Context) -> str:
         """The String of an annotation of an external function ("" if absent)."""
