@@ -121,7 +121,7 @@ class ExternalFunctions:
     def object_class(self, name: str) -> str | None:
         """The class of variable `name` if it is an external object (its constructor is an
         external function of the flat model whose output is of that class), else None."""
-        class_name = self.flat.get("variable_type_names", {}).get(name)
+        class_name = self._written_class(name)
         fn = self.flat.get("functions", {}).get(class_name)
         if fn is None or not fn.get("external") or len(fn["outputs"]) != 1:
             return None
@@ -130,6 +130,23 @@ class ExternalFunctions:
                 output["type_name"].rsplit(".", 1)[-1] != class_name.rsplit(".", 1)[-1]:
             return None
         return class_name
+
+    def _written_class(self, name: str) -> str | None:
+        """The full name of the class of variable `name` among the flat model's functions
+        (an external object's constructor has its class's name), or None.  rumoca gives the
+        type as written, which an import makes short (`import Modelica.Blocks.Types.{
+        ExternalCombiTable1D}` in the MSL's Clutch): that is the function whose name ends
+        with it, or if several do, the one the variable's binding calls."""
+        written = self.flat.get("variable_type_names", {}).get(name)
+        if not written:
+            return None
+        functions = self.flat.get("functions", {})
+        candidates = [f for f in functions if f == written or f.endswith("." + written)]
+        if len(candidates) > 1:
+            call = (self.flat["variables"].get(name, {}).get("start") or {}).get("FunctionCall")
+            called = call["name"]["name"] if isinstance(call, dict) else None
+            candidates = [f for f in candidates if f == called]
+        return candidates[0] if len(candidates) == 1 else None
 
     def destructor(self, class_name: str, ctx: Context) -> str:
         """The ir.Function (its name, entered in self.functions) of the destructor of an
