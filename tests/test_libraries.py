@@ -167,3 +167,51 @@ def test_a_global_name_after_a_keyword_is_followed(library):
     root = str(library / "lib")
     universe = libraries.Universe(libraries.read_files(libraries.modelica_files(root), None))
     assert os.path.join(root, "Lib/Parts/Decay.mo") in universe.closure(["Lib.Examples.Global"])
+
+
+# ---- parameters bound to an external object, rewritten for rumoca ---------------------------
+
+OBJECT_CLASS = '''within Lib;
+model Friction "a table object and parameters of it"
+  parameter Real table[:, 2] = [0, 0.5];
+protected
+  final parameter Table tableID = Table(table) "the object";
+  final parameter Real mu0 =
+    value(tableID, 0)
+    "at rest";
+  parameter Real scaled(unit = "1") = 2*value(tableID, 1) annotation(Evaluate = true);
+  parameter Real given(fixed = true) = value(tableID, 2);
+  parameter Real a = value(tableID, 3), b = 1;
+  parameter Real plain = 2*table[1, 2];
+  Real y = value(tableID, time);
+public
+  Real z;
+equation
+  z = mu0;
+end Friction;
+'''
+
+
+def test_a_parameter_bound_to_an_external_object_is_computed_by_the_initialisation():
+    """object_parameters.rewrite gives rumoca `p(fixed = false)` and `initial equation p =
+    binding` for a parameter whose binding names an external object of its class (MLS 8.6:
+    the same value), keeps every line where it was, reopens the section it was in, and leaves
+    the rest alone: a parameter that says `fixed`, a list of components, a parameter of no
+    object, a variable."""
+    from fmus.frontend import object_parameters
+    text, names = object_parameters.rewrite("Friction.mo", OBJECT_CLASS, {"Table"})
+    assert names == ["Lib.Friction.mu0", "Lib.Friction.scaled"]
+    assert text.count("\n") == OBJECT_CLASS.count("\n")
+    lines, before = text.splitlines(), OBJECT_CLASS.splitlines()
+    assert lines[5] == ('  final parameter Real mu0(fixed = false) "at rest"; initial equation '
+                        'mu0 = value(tableID, 0); protected')
+    assert lines[8] == ('  parameter Real scaled(fixed = false, unit = "1") annotation(Evaluate = '
+                        'true); initial equation scaled = 2*value(tableID, 1); protected')
+    assert lines[6:8] == ["", ""]
+    assert lines[9:] == before[9:]   # given, a and b, plain, y and what follows
+    assert lines[:5] == before[:5]
+
+
+def test_a_file_without_external_objects_is_given_as_it_is():
+    from fmus.frontend import object_parameters
+    assert object_parameters.rewrite("Friction.mo", OBJECT_CLASS, {"Other"}) == (OBJECT_CLASS, [])

@@ -505,6 +505,25 @@ def test_an_error_in_a_librarys_c_code_fails_the_initialisation_with_its_message
 
 
 @needs_msl
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_a_clutch_whose_friction_is_a_table_slides_then_locks(table_fmu, interface):
+    """The MSL's Clutch binds `mu0` to a function of its friction table, an external object:
+    rumoca 0.10.2 counts that binding as an equation (the model "unbalanced"), so the exporter
+    gives it the parameter computed by the initialization (fmus/frontend/object_parameters.py).
+    Closed form: 5 N.m of sliding torque (mu 0.5, fn 10 N) take the inertias (1 kg.m2 each)
+    from 10 and 0 rad/s to 5 rad/s in 1 s, where the clutch locks them together."""
+    from fmpy import simulate_fmu
+    result = simulate_fmu(table_fmu("ClutchOfTwoInertias"), fmi_type=interface, stop_time=2.0,
+                          output_interval=0.01, output=["fast.w", "still.w", "clutch.tau"])
+    t = result["time"]
+    assert np.max(np.abs(result["fast.w"] - np.where(t < 1, 10 - 5 * t, 5))) < 1e-6
+    assert np.max(np.abs(result["still.w"] - np.where(t < 1, 5 * t, 5))) < 1e-6
+    sliding, locked = t < 0.99, t > 1.01
+    assert np.max(np.abs(result["clutch.tau"][sliding] + 5)) < 1e-9
+    assert np.max(np.abs(result["clutch.tau"][locked])) < 1e-6
+
+
+@needs_msl
 def test_a_model_with_external_objects_refuses_fmu_states_and_directional_derivatives(
         table_fmu, capfd):
     """An external object keeps state of its own that an FMU state cannot hold, and an

@@ -23,7 +23,7 @@ import rumoca
 
 from .. import ir, settings
 from ..errors import ModelError, ModelWarning
-from . import classes, modifiers
+from . import classes, modifiers, object_parameters
 from . import libraries as libraries_module
 from .nodes import (
     Sources,
@@ -110,23 +110,28 @@ def _load(path: str, model_name: str, files: list, original, library_roots=()) -
     library folders instead."""
     if os.path.isdir(path):
         path = os.path.join(path, "package.mo")
+    rewritten = {}
     if not library_roots:
         flat, sources, padded = _rumoca(path, model_name, files, original)
     else:
-        flat, sources, padded = _rumoca_with_libraries(path, model_name, files, original,
-                                                       list(library_roots))
+        flat, sources, padded, rewritten = _rumoca_with_libraries(path, model_name, files,
+                                                                  original, list(library_roots))
     if padded:
         flat["variables"].pop(_PAD, None)
         # The padding equations are the ones that mention no variable.
         flat["equations"] = [eq for eq in flat["equations"]
                              if '"VarRef"' in json.dumps(eq["residual"])]
-    return Translator(flat, Sources(sources), model_name, SourceIndex.of(path)).model()
+    return Translator(flat, Sources(sources), model_name, SourceIndex.of(path, rewritten)).model()
 
 
-def _rumoca(path: str, model_name: str, files: list, original, roots=None, subset=None):
+def _rumoca(path: str, model_name: str, files: list, original, roots=None, subset=None,
+            may_rewrite=False):
     """rumoca's flat model of model_name loaded from path: (flat dict, Sources, padded).
     roots: the library folders to give it (MODELICAPATH), None to leave MODELICAPATH as it is;
-    subset: the fmus.frontend.libraries.Subset the paths are in, whose original() is applied too."""
+    subset: the fmus.frontend.libraries.Subset the paths are in, whose original() is applied too;
+    may_rewrite: whether a copy with the parameters bound to external objects rewritten can
+    be tried (fmus.frontend.object_parameters): then a model with more equations than
+    unknowns raises _Miscounted."""
     def back(text):
         return original(subset.original(text)) if subset is not None else original(text)
     context = _modelica_path(roots) if roots is not None else contextlib.nullcontext()
@@ -147,8 +152,11 @@ def _rumoca(path: str, model_name: str, files: list, original, roots=None, subse
                 raise ModelError(f"{back(path)}: rumoca could not compile {model_name}:\n{back(str(exc))}"
                                  f"{_rumoca_limit(str(exc))}"
                                  f"{back(_where_rumoca_failed(path, model_name, str(exc)))}") from None
+            missing = int(balance.group(2)) - int(balance.group(1))
+            if missing < 0 and may_rewrite:
+                raise _Miscounted() from None
             try:
-                compiled = _padded(path, model_name, int(balance.group(2)) - int(balance.group(1)), exc)
+                compiled = _padded(path, model_name, missing, exc)
             except ModelError as refused:
                 _refuse_external_object(path, model_name, exc, back)
                 raise ModelError(back(str(refused))) from None
@@ -186,10 +194,16 @@ class _SubsetFailed(Exception):
     """rumoca failed on the copy of the libraries: the build tries the whole libraries."""
 
 
+class _Miscounted(Exception):
+    """rumoca counted more equations than unknowns where the copy has parameters bound to an
+    external object: the build tries them rewritten (fmus.frontend.object_parameters)."""
+
+
 def _rumoca_with_libraries(path: str, model_name: str, files: list, original,
                            library_roots: list):
     """_rumoca with the library folders library_roots, through the closure and the parse cache
-    (fmus.frontend.libraries)."""
+    (fmus.frontend.libraries); returns (flat, sources, padded, {path: text} of the library
+    files rumoca was given rewritten, fmus.frontend.object_parameters)."""
     cache_dir = settings.cache_root()
     cache_dir = os.path.join(cache_dir, "libraries") if cache_dir else None
     if cache_dir:
@@ -204,38 +218,68 @@ def _rumoca_with_libraries(path: str, model_name: str, files: list, original,
     else:                    # the user's own package or file: all of it
         start = sorted({c for f in source_files if f in infos for c in infos[f][1].classes})
     if not start:   # no such class: the whole libraries, for rumoca's and the exporter's message
-        return _rumoca(path, model_name, files, original, library_roots)
+        return _rumoca(path, model_name, files, original, library_roots) + ({},)
     needed = universe.closure(start)
     library_set = set(library_files)
     subset_files = sorted(f for f in needed if f in library_set)
     given = subset_files + ([] if inside is not None else source_files)
+    texts = _object_parameters_rewritten(subset_files, universe)
     cache = libraries_module.ParseCache(cache_dir)
-    key = cache.key(rumoca.version(), model_name, path,
+    key = cache.key(f"{rumoca.version()} {object_parameters.VERSION}", model_name, path,
                     {f: infos[f][0] for f in given if f in infos})
     kept = cache.get(key)
     if kept is not None:
-        flat, named, padded = kept
+        flat, named, padded, rewritten = kept
+        used = {f: texts[f] for f in rewritten if f in texts}
         sources = []
         for fid, name in named:
             try:
                 with open(name, encoding="utf-8", errors="replace") as f:
-                    sources.append((fid, name, f.read()))
+                    sources.append((fid, name, used.get(name) or f.read()))
             except OSError:
                 break
         else:
-            return flat, sources, padded
-    subset = libraries_module.Subset(subset_files, library_roots)
-    try:
-        load_path = subset.copied(path) if inside is not None else path
+            if len(used) == len(rewritten):
+                return flat, sources, padded, used
+
+    def on_copy(rewritten: dict):
+        subset = libraries_module.Subset(subset_files, library_roots, rewritten)
         try:
-            flat, sources, padded = _rumoca(load_path, model_name, files, original, subset.roots,
-                                            subset)
-        except _SubsetFailed:
-            return _rumoca(path, model_name, files, original, library_roots)
-    finally:
-        subset.remove()
-    cache.put(key, flat, [(fid, name) for fid, name, _ in sources], padded)
-    return flat, sources, padded
+            load_path = subset.copied(path) if inside is not None else path
+            return _rumoca(load_path, model_name, files, original, subset.roots, subset,
+                           may_rewrite=bool(texts) and not rewritten)
+        finally:
+            subset.remove()
+    used = {}
+    try:
+        try:
+            flat, sources, padded = on_copy({})
+        except _Miscounted:
+            used = texts
+            flat, sources, padded = on_copy(used)
+    except _SubsetFailed:
+        return _rumoca(path, model_name, files, original, library_roots) + ({},)
+    cache.put(key, flat, [(fid, name) for fid, name, _ in sources], padded, sorted(used))
+    return flat, sources, padded, used
+
+
+def _object_parameters_rewritten(files: list, universe) -> dict:
+    """{path: text} of the library files among `files` with a parameter bound to a function
+    of an external object, as rumoca is given them (fmus.frontend.object_parameters)."""
+    objects = {name.rpartition(".")[2] for name, bases in universe.bases.items()
+               if "ExternalObject" in bases}
+    texts = {}
+    for path in files if objects else ():
+        try:
+            with open(path, encoding="utf-8", errors="replace") as f:
+                text = f.read()
+        except OSError:
+            continue
+        if any(name in text for name in objects):
+            rewritten, names = object_parameters.rewrite(path, text, objects)
+            if names:
+                texts[path] = rewritten
+    return texts
 
 
 def _refuse_external_object(path: str, model_name: str, error, original):

@@ -318,9 +318,10 @@ class Universe:
 class Subset:
     """A temporary copy of some files of the library folders, one folder per library folder
     (`roots`, in the same order), each file at its relative path, with the package.order of
-    every directory copied.  `original(text)` puts the library's own paths back into text."""
+    every directory copied.  `original(text)` puts the library's own paths back into text.
+    texts: path -> the text to write for that file instead of its own (a rewritten copy)."""
 
-    def __init__(self, files: list, library_roots: list):
+    def __init__(self, files: list, library_roots: list, texts: dict | None = None):
         self.library_roots = list(library_roots)
         self.directory = tempfile.mkdtemp(prefix="fmus-libraries-")
         self.roots = []
@@ -330,7 +331,11 @@ class Subset:
         for path in files:
             target = self.copied(path)
             os.makedirs(os.path.dirname(target), exist_ok=True)
-            shutil.copyfile(path, target)
+            if texts and path in texts:
+                with open(target, "w", encoding="utf-8") as f:
+                    f.write(texts[path])
+            else:
+                shutil.copyfile(path, target)
             order = os.path.join(os.path.dirname(path), "package.order")
             if os.path.isfile(order) and not os.path.exists(os.path.join(os.path.dirname(target), "package.order")):
                 shutil.copyfile(order, os.path.join(os.path.dirname(target), "package.order"))
@@ -377,17 +382,19 @@ class ParseCache:
         return digest.hexdigest()[:40]
 
     def get(self, key: str):
-        """(flat, [(source id, path)], padded) kept under key, or None."""
+        """(flat, [(source id, path)], padded, [paths of the files rumoca was given rewritten])
+        kept under key, or None."""
         if not self.directory:
             return None
         try:
             with open(os.path.join(self.directory, key + ".json")) as f:
                 kept = json.load(f)
-            return kept["flat"], [tuple(s) for s in kept["sources"]], kept["padded"]
+            return (kept["flat"], [tuple(s) for s in kept["sources"]], kept["padded"],
+                    kept["rewritten"])
         except (OSError, ValueError, KeyError):
             return None
 
-    def put(self, key: str, flat: dict, sources: list, padded: bool):
+    def put(self, key: str, flat: dict, sources: list, padded: bool, rewritten: list):
         if not self.directory:
             return
         try:
@@ -395,7 +402,10 @@ class ParseCache:
             path = os.path.join(self.directory, key + ".json")
             partial = f"{path}.{os.getpid()}.partial"
             with open(partial, "w") as f:
-                json.dump({"flat": flat, "sources": sources, "padded": padded}, f)
+                # json.dumps encodes in C; json.dump encodes in Python, chunk by chunk: four
+                # times slower on an MSL example's flat model (0.44 s against 0.10 s)
+                f.write(json.dumps({"flat": flat, "sources": sources, "padded": padded,
+                                    "rewritten": rewritten}))
             os.replace(partial, path)
         except OSError:
             return

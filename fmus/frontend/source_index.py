@@ -78,26 +78,33 @@ class SourceIndex:
     indexed when a class is looked up: first the ones Modelica's file layout says may hold
     it, the others only if it is in none of them."""
 
-    def __init__(self, paths: list, root: str | None = None):
-        """paths: the .mo files; root: the directory of the top package (package.mo), if any."""
+    def __init__(self, paths: list, root: str | None = None, texts: dict | None = None):
+        """paths: the .mo files; root: the directory of the top package (package.mo), if any;
+        texts: real path -> the text to index for that file instead of its own (the text rumoca
+        was given, fmus.frontend.object_parameters)."""
         self.classes: dict[str, ClassInfo] = {}
         self._unread = dict.fromkeys(paths)   # in order; a dict for the look-ups
         self._root = root
+        self._texts = texts or {}
 
     @classmethod
-    def of(cls, path: str) -> SourceIndex:
+    def of(cls, path: str, texts: dict | None = None) -> SourceIndex:
         """The index of a .mo file, or of every .mo file of the package whose package.mo is
-        `path`.  Files that cannot be read are left out."""
+        `path` (texts as for SourceIndex()).  Files that cannot be read are left out."""
         if os.path.basename(path) == "package.mo":
             root = os.path.dirname(path)
             return cls(sorted(os.path.join(d, f) for d, _, names in os.walk(root)
-                              for f in names if f.endswith(".mo")), root)
-        return cls([path])
+                              for f in names if f.endswith(".mo")), root, texts)
+        return cls([path], texts=texts)
 
     def _read(self, path: str):
         if path not in self._unread:
             return
         del self._unread[path]
+        given = self._texts.get(os.path.realpath(path)) if self._texts else None
+        if given is not None:
+            self._index(path, given)
+            return
         try:
             with open(path, encoding="utf-8", errors="replace") as f:
                 self._index(path, f.read())
