@@ -377,6 +377,23 @@ def test_a_mixed_block_without_a_fixed_point_fails_naming_it(corpus_fmu):
 
 
 @pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_a_mixed_block_that_cycles_when_all_switch_at_once_settles_one_at_a_time(corpus_fmu,
+                                                                                 interface):
+    """The friction elements' mode logic (the MSL's Friction, SimpleGearShift, LossyGearDemo3):
+    computed from the same Reals, forward and backward switch together (x = 1 makes forward
+    true, x = -1 backward) and go round a cycle, and locked, which follows them, never takes
+    part.  Where the sweep cycles, the first discrete that changed keeps its new value, the
+    others their old, the followers are computed from them and the Reals solved again: the
+    only consistent state (neither, locked, x = 0)."""
+    from fmpy import simulate_fmu
+    r = simulate_fmu(corpus_fmu("MslNeedsTests.TwoSwitchesAndAFollower"), fmi_type=interface,
+                     stop_time=1.0, output_interval=0.1,
+                     output=["x", "forward", "backward", "locked"])
+    assert np.all(r["x"] == 0) and np.all(r["locked"])
+    assert not np.any(r["forward"]) and not np.any(r["backward"])
+
+
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
 @pytest.mark.parametrize("pre_y_start", [True, False])
 def test_pre_of_a_boolean_from_an_initial_equation(corpus_fmu, interface, pre_y_start):
     """Blocks.Logical.OnOffController (Thermal's ControlledTemperature): `pre(y) =

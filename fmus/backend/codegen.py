@@ -788,26 +788,59 @@ class CModel:
 
     def mixed_block(self, block: MixedBlock, indent: str, set_pre=()) -> list:
         """C of a MixedBlock: its Reals with the discretes as they are, then the discretes,
-        again while a discrete changes (at most MIXED_ITERATIONS times, then an error naming
-        them); between events its relations are frozen and one pass is all."""
+        again while a discrete changes (at most MIXED_ITERATIONS times); where they still
+        change, again with one change at a time (below); then an error naming them.  Between
+        events its relations are frozen and one pass is all."""
         names = [a.target for a in block.discretes]
         places = sorted({str(a.equation.location) for a in block.discretes})
         description = f"{block.index} ({', '.join(places[:3])}{', ...' if len(places) > 3 else ''})"
         inner = indent + "        "
-        was = [f"{inner}const int was_{k} = {self.var(n)};" for k, n in enumerate(names)]
+        remember = [f"{inner}was_{k} = {self.var(n)};" for k, n in enumerate(names)]
         changed = " || ".join(f"{self.var(n)} != was_{k}" for k, n in enumerate(names))
+        sweep = (self.steps(block.steps, inner, set_pre) + remember
+                 + [line for a in block.discretes for line in self.assignment(a, inner, set_pre)]
+                 + [f"{inner}changed = {changed};"])
+        # A cycle of the sweep above: every discrete computed from the same Reals, so that
+        # one that only follows the others (a clutch's `locked = not (startForward or
+        # startBackward ...)`) is never in the Reals' solution with the others as they are
+        # then.  So: the first discrete of the Reals that changed keeps its new value, the
+        # later ones their old, the ones of discretes alone are computed from those, and the
+        # Reals are solved again (a Gauss-Seidel iteration over the discretes).
+        reals = set().union(*map(_targets, block.steps))
+        of_reals = [(k, a) for k, a in enumerate(block.discretes)
+                    if any(isinstance(n, (ir.Ref, ir.Der)) and
+                           (n.name if isinstance(n, ir.Ref) else derivative_name(n.name)) in reals
+                           for n in ir.walk(a.value))]
+        first_only = []
+        for position, (k, a) in enumerate(of_reals[:-1]):
+            back = [f"{self.var(b.target)} = was_{j};" for j, b in of_reals[position + 1:]]
+            back += [f"m->pre_{_ARRAY[self.slots[b.target].type]}[{self.slots[b.target].vr}] = "
+                     f"{self.slots[b.target].macro};" for _, b in of_reals[position + 1:]
+                     if b.target in set_pre]
+            first_only.append(f"{inner}{'if' if position == 0 else 'else if'} "
+                              f"({self.var(a.target)} != was_{k}) {{ {' '.join(back)} }}")
+        followers = {k for k, _ in of_reals}
+        first_only += [line for k, a in enumerate(block.discretes) if k not in followers
+                       for line in self.assignment(a, inner, set_pre)]
+        declared = ", ".join(f"was_{k} = {self.var(n)}" for k, n in enumerate(names))
+        more = (f" (and {len(names)} times as many, one change at a time)" if len(names) > 1
+                else "")
         return ([f"{indent}{{   /* mixed block {block.index}: {c_comment(', '.join(names))} "
                  "from their equations, the Reals with them as they are; again while they "
                  "change */",
-                 f"{indent}    int mixed_iterations = 0, changed;",
+                 f"{indent}    int mixed_iterations = 0, changed, {declared};",
                  f"{indent}    do {{"]
-                + self.steps(block.steps, inner, set_pre) + was
-                + [line for a in block.discretes for line in self.assignment(a, inner, set_pre)]
-                + [f"{inner}changed = {changed};",
-                   f"{indent}    }} while (changed && ++mixed_iterations < MIXED_ITERATIONS);",
-                   f"{indent}    if (changed) {{",
+                + sweep
+                + [f"{indent}    }} while (changed && ++mixed_iterations < MIXED_ITERATIONS);"]
+                + ([f"{indent}    if (changed) {{   /* a cycle: one change at a time */",
+                    f"{indent}      mixed_iterations = 0;",
+                    f"{indent}      do {{"] + first_only + sweep
+                   + [f"{indent}      }} while (changed && ++mixed_iterations < "
+                      f"{len(names)} * MIXED_ITERATIONS);",
+                      f"{indent}    }}"] if len(names) > 1 else [])
+                + [f"{indent}    if (changed) {{",
                    f"{indent}        model_log_error(m, \"mixed block %s: %s still change after "
-                   f"%d iterations at t = %.17g\", {c_string(description)}, "
+                   f"%d iterations{more} at t = %.17g\", {c_string(description)}, "
                    f"{c_string(', '.join(names))}, MIXED_ITERATIONS, m->time);",
                    f"{indent}        return MODEL_ERROR;",
                    f"{indent}    }}",

@@ -173,6 +173,19 @@ package MslNeedsTests "Constructs that examples of the Modelica Standard Library
     s = if off then 1 + time else -1 - time;
   end MixedBlockWithoutAFixedPoint;
 
+  model TwoSwitchesAndAFollower
+    "Rotational.Interfaces.PartialFriction's mode logic in small: two Booleans of the Real (startForward, startBackward) and one of them alone (locked = not (startForward or startBackward)); the only consistent state is both off, the follower on, x = 0"
+    Boolean forward(start = false) "x > 1/2";
+    Boolean backward(start = false) "x < -1/2";
+    Boolean locked(start = false) "neither";
+    Real x "-1 forward, 1 backward, 0 locked, else 1";
+  equation
+    x = if forward then -1 elseif backward then 1 elseif locked then 0 else 1;
+    forward = x > 0.5;
+    backward = x < -0.5;
+    locked = not (forward or backward);
+  end TwoSwitchesAndAFollower;
+
   model OnOffFromItsPre
     "Blocks.Logical.OnOffController: y = pre(y) and (u < r + b/2) or (u < r - b/2), a Boolean no when-clause assigns, with the initial equation pre(y) = pre_y_start"
     parameter Boolean pre_y_start = true "Value of pre(y) at initial time";
