@@ -347,6 +347,8 @@ class FlatModel:
     terminate_messages: list = field(default_factory=list)   # of terminate(), by index
     # when-conditions of when-statements in algorithm sections, numbered after when_conditions
     n_algorithm_conditions: int = 0
+    # those of them that read initial(): the statement fires at the end of the initialization
+    initial_algorithm_conditions: frozenset = frozenset()
     assertions: list = field(default_factory=list)   # Assertion
     # external objects (variables of type OBJECT): constructor function -> destructor function
     destructors: dict = field(default_factory=dict)

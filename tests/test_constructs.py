@@ -446,6 +446,16 @@ def test_algorithm_assigning_an_integer(corpus_fmu, interface):
     assert np.array_equal(r["n"], np.minimum(np.floor(r["time"] / 0.25), 3).astype(int))
 
 
+@pytest.mark.parametrize("interface", INTERFACES)
+def test_algorithm_assigning_the_outputs_of_a_call(corpus_fmu, interface):
+    r = simulate(corpus_fmu("AlgorithmTests.CallOfTwoOutputs"), interface, 1.0, step=0.05,
+                 output=["s", "p"])
+    r = r[away(r["time"], [0.25 * k for k in range(5)])]
+    sampled = 0.25 * np.floor(r["time"] / 0.25)
+    assert np.max(np.abs(r["s"] - (10 * sampled + 3))) < 1e-12
+    assert np.max(np.abs(r["p"] - 30 * sampled)) < 1e-12
+
+
 # ---- functions with several outputs ------------------------------------------------------
 
 @pytest.mark.parametrize("interface", INTERFACES)
@@ -665,7 +675,7 @@ CORPUS = [
     "InitialDiscreteTests.Thermostat", "InitialDiscreteTests.FromParameter",
     "InitialDiscreteTests.WithFreeState",
     "AlgorithmTests.Saturation", "AlgorithmTests.Feedback", "AlgorithmTests.Chained",
-    "AlgorithmTests.Counter",
+    "AlgorithmTests.Counter", "AlgorithmTests.CallOfTwoOutputs",
     "FunctionOutputTests.Polar", "FunctionOutputTests.ArrayOutput",
     "FunctionOutputTests.ArrayThenScalar", "FunctionOutputTests.SkippedOutputs",
     "ParameterTests.StringSelects", "ParameterTests.ConstantSubscript",

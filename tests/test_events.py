@@ -414,6 +414,20 @@ def test_when_statements_in_algorithm_sections(corpus_fmu, interface):
     assert np.max(np.abs(r["held"] - np.sin(0.25 * np.floor(t / 0.25)))[off]) < 1e-15
 
 
+@pytest.mark.parametrize("interface", INTERFACES)
+def test_a_when_statement_on_initial_fires_once_at_the_initialization(corpus_fmu, interface):
+    """MLS 8.6: a when-statement whose condition reads initial() is active at the
+    initialization, in the event iteration that ends it (as a when-equation on initial()),
+    and only there: count is 1 from t = 0 and 2 from T = 0.5, a = 2 k count."""
+    r = simulate(corpus_fmu("EventTests.InitialWhenStatement"), interface, 1.0, step=0.05,
+                 output=["count", "a"])
+    t = r["time"]
+    off = away(t, [0.5])
+    expected = np.where(t < 0.5, 1, 2)
+    assert np.array_equal(r["count"][off], expected[off])
+    assert np.array_equal(r["a"][off], 6.0 * expected[off])
+
+
 # ---- assert ------------------------------------------------------------------------------
 
 def test_assert_fails_the_step_that_violates_it(corpus_fmu, tmp_path):
@@ -566,7 +580,8 @@ EVENT_MODELS = ["BouncingBall", "SampledCounter", "StepInput", "TimeRelations",
                 "DiscreteThreshold", "TimeEventInAlgorithm", "SampleAndHold",
                 "CoincidingSamples", "EdgeAndChange", "InitialAndSamples", "TerminalValue",
                 "TerminateAtThreshold", "DelayedSine", "DelayedDecay", "ResetInIf",
-                "ElsewhenReinit", "WhenStatements", "Assertions", "RigidPairStep"]
+                "ElsewhenReinit", "WhenStatements", "InitialWhenStatement", "Assertions",
+                "RigidPairStep"]
 
 
 @pytest.mark.parametrize("model", EVENT_MODELS)

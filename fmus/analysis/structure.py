@@ -367,8 +367,9 @@ def singular_message(equations, unknowns, incidences, match_of_var, headline) ->
 def algorithm_when_outputs(model: ir.FlatModel) -> dict:
     """The discrete variables that an algorithm section assigns only inside its
     when-statements, by name, with the section's equation for them (`v = f(pre(v), ...)`).
-    At initialization no when-statement fires (their conditions may not read initial()), so
-    that equation says v = pre(v): an initial equation for v then gives v and pre(v) alike."""
+    While the initialization is solved no when-statement fires (one whose condition reads
+    initial() fires in the event iteration that ends it, as a when-equation's does), so that
+    equation says v = pre(v): an initial equation for v then gives v and pre(v) alike."""
     found = {}
     for eq in model.equations:
         r = eq.residual

@@ -1165,11 +1165,12 @@ def _model_definition(c: CModel, slots: list, guid: str, max_block: int, solver_
                                  [c_string(s.name) for s in of_type])
         defs.append(text)
         refs[t + "kinds"] = c_string("".join(s.kind for s in of_type))
-    text, initial_ref = _c_array(
-        "unsigned char", "initial_conditions",
-        [str(int(_mentions_phase(cond, "initial"))) for cond in model.when_conditions]
-        + ["0"] * model.n_algorithm_conditions   # initial() is refused there
-        if any(_mentions_phase(cond, "initial") for cond in model.when_conditions) else [])
+    initial_conditions = (
+        [int(_mentions_phase(cond, "initial")) for cond in model.when_conditions]
+        + [int(k in model.initial_algorithm_conditions) for k in range(model.n_algorithm_conditions)])
+    text, initial_ref = _c_array("unsigned char", "initial_conditions",
+                                 [str(c) for c in initial_conditions] if any(initial_conditions)
+                                 else [])
     defs.append(text)
     text, messages_ref = _c_array("char *const", "terminate_messages",
                                   [c_string(text) for text in model.terminate_messages])

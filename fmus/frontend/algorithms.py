@@ -223,6 +223,12 @@ class Algorithms:
                     if part is None or not part.get("parts"):
                         targets.append(None)
                         continue
+                    if ctx.algorithm is not None and part["parts"][0]["ident"] not in {
+                            a.name for a in ctx.function.locals}:
+                        # a model's algorithm: the target is a model variable
+                        # (Blocks.Sources.TimeTable's `(a, b, nextEventScaled, last) := ...`)
+                        targets.append(self.algorithm_target(part, ctx, node))
+                        continue
                     if len(part["parts"]) != 1 or part["parts"][0]["subs"]:
                         self.unsupported("a function output assigned to a record field or an "
                                          "array element", ctx, node)
@@ -418,9 +424,7 @@ class Algorithms:
             for element in cond["elements"] if kind == "Array" else [block["cond"]]:
                 value = self.expr(element, ctx)
                 if self.reads_initial(value):
-                    self.unsupported("initial() in the condition of a when-statement (write a "
-                                     "when-equation: it fires during the initialization)",
-                                     ctx, node)
+                    self.initial_algorithm_conditions.add(self.n_algorithm_conditions)
                 conditions.append((self.n_algorithm_conditions, value))
                 self.n_algorithm_conditions += 1
             statements = self.statements(block["stmts"], ctx.but(top=None))

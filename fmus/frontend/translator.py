@@ -34,6 +34,7 @@ class Translator(Declarations, Equations, Algorithms, ExternalFunctions, Express
         self.n_samples = 0
         self.n_delays = 0
         self.n_algorithm_conditions = 0
+        self.initial_algorithm_conditions: set = set()   # of them, those that read initial()
         self.terminate_messages: list = []
         self.structural: set = set()   # parameters whose values the translation used
         self._local_sources: dict = {}  # inputs of algorithm functions -> what they read
@@ -131,5 +132,7 @@ class Translator(Declarations, Equations, Algorithms, ExternalFunctions, Express
             experiment=self.source_index.experiment(self.model_name) if self.source_index else {},
             n_time_events=self.n_time_events, n_samples=self.n_samples, n_delays=self.n_delays,
             terminate_messages=self.terminate_messages,
-            n_algorithm_conditions=self.n_algorithm_conditions, assertions=assertions,
+            n_algorithm_conditions=self.n_algorithm_conditions,
+            initial_algorithm_conditions=frozenset(self.initial_algorithm_conditions),
+            assertions=assertions,
             destructors=destructors)

@@ -177,7 +177,12 @@ int when_edge(ModelInstance *m, size_t k, int condition) {
         return 0;
     }
     m->cond[k] = condition != 0;
-    return m->mode == MODE_EVENT && !m->is_initial && m->cond[k] && !m->pre_cond[k];
+    /* not while the initialisation is solved (MLS 8.6: no when-statement is active there), but
+     * one whose condition reads initial() in the event iteration that ends it, as a
+     * when-equation's does */
+    const int active = !m->is_initial ||
+        (RUNTIME(m)->initial_event && MODEL.initial_conditions && MODEL.initial_conditions[k]);
+    return m->mode == MODE_EVENT && active && m->cond[k] && !m->pre_cond[k];
 }
 
 int assertion_failed(ModelInstance *m, size_t k) {
@@ -316,7 +321,10 @@ int initialize_model(ModelInstance *m) {
      * the event iteration of the initialisation fires it */
     for (size_t k = 0; k < MODEL.n_when_conditions; k++)
         if (MODEL.initial_conditions[k]) m->pre_cond[k] = 0;
-    return event_iteration(m, NULL);
+    RUNTIME(m)->initial_event = 1;
+    const int status = event_iteration(m, NULL);
+    RUNTIME(m)->initial_event = 0;
+    return status;
 }
 
 int event_iteration_step(ModelInstance *m, int *changed, int *states_changed) {

@@ -73,6 +73,8 @@ typedef struct {
                                   * allowed: where the next one starts at most; 0: none */
     double w_h;                  /* the step w was (or is to be) factored for; 0: none */
     int parameters_changed;      /* a tunable parameter was set: calculate_parameters first */
+    int initial_event;           /* in the event iteration that ends the initialisation, where
+                                  * the when-statements whose condition reads initial() fire */
     int states_changed;          /* a when-clause reinitialised a state in this event (ME) */
     int terminate_requested;     /* terminate() was executed: 1 + its message number; 0: not */
 

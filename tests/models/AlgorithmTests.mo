@@ -61,5 +61,25 @@ package AlgorithmTests "Algorithm sections in models (one assigned variable each
     end if;
     annotation(Documentation(info = "<html><p>n = number of thresholds passed.</p></html>"));
   end Counter;
+  function sumAndProduct "a + b and a b"
+    input Real a "First";
+    input Real b "Second";
+    output Real s "Sum";
+    output Real p "Product";
+  algorithm
+    s := a + b;
+    p := a*b;
+    annotation(Documentation(info = "<html><p>Two outputs.</p></html>"));
+  end sumAndProduct;
+
+  model CallOfTwoOutputs "A when-statement assigning both outputs of a function call to model variables, as Blocks.Sources.TimeTable's (a, b, nextEventScaled, last) := ..."
+    discrete Real s(start = 0, fixed = true) "10 t + 3 at the samples";
+    discrete Real p(start = 0, fixed = true) "30 t at the samples";
+  algorithm
+    when sample(0, 0.25) then
+      (s, p) := sumAndProduct(10*time, 3);
+    end when;
+    annotation(Documentation(info = "<html><p>s = 10 t + 3 and p = 30 t, t = 0.25 floor(t/0.25): the samples of 0.25 s from t = 0 on.</p></html>"));
+  end CallOfTwoOutputs;
   annotation(Documentation(info = "<html><p>Test models of algorithm sections.</p></html>"));
 end AlgorithmTests;

@@ -305,6 +305,20 @@ to 2 and reaches 0.5 again ln 4 later.</p></html>"));
     annotation(Documentation(info = "<html><p>n = 0 until 0.5, 1 until T, then 11; held =
 sin(0.25 floor(t/0.25)) from the sample at t = 0 on.</p></html>"));
   end WhenStatements;
+  model InitialWhenStatement "a when-statement on {initial(), time >= T}: it fires once at the initialization and once at T"
+    parameter Real k = 3 "Scale of a";
+    parameter Real T(unit = "s") = 0.5 "Time of the second firing";
+    Integer count(start = 0, fixed = true) "Firings so far";
+    discrete Real a(start = 0, fixed = true) "2 k times the firings so far";
+  algorithm
+    when {initial(), time >= T} then
+      count := pre(count) + 1;
+      a := 2*k*count;
+    end when;
+    annotation(Documentation(info = "<html><p>count = 1 and a = 2 k from the initialization
+(Blocks.Sources.TimeTable's when {time >= pre(nextEvent), initial()}), count = 2 and a = 4 k from T on:
+the statement fires once at the initialization, not twice.</p></html>"));
+  end InitialWhenStatement;
   model Assertions "assert() with the levels warning and error"
     parameter Real limit = 0.5 "Above it, a warning; above twice it, an error";
     Real x(start = 0, fixed = true) "Equals time";
