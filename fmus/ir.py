@@ -349,6 +349,11 @@ class FlatModel:
     n_algorithm_conditions: int = 0
     # those of them that read initial(): the statement fires at the end of the initialization
     initial_algorithm_conditions: frozenset = frozenset()
+    # what the first branch of a when-clause on initial() assigns: its equations are initial
+    # equations (MLS 8.6: active during the initialization), and its conditions, which do not
+    # fire again when the initialization ends
+    initial_when_targets: tuple = ()
+    initialized_conditions: frozenset = frozenset()
     assertions: list = field(default_factory=list)   # Assertion
     # external objects (variables of type OBJECT): constructor function -> destructor function
     destructors: dict = field(default_factory=dict)

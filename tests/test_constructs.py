@@ -456,6 +456,16 @@ def test_algorithm_assigning_the_outputs_of_a_call(corpus_fmu, interface):
     assert np.max(np.abs(r["p"] - 30 * sampled)) < 1e-12
 
 
+@pytest.mark.parametrize("interface", INTERFACES)
+def test_algorithm_assigning_a_whole_array_and_a_when_on_it(corpus_fmu, interface):
+    r = simulate(corpus_fmu("AlgorithmTests.WholeArray"), interface, 1.0, step=0.05,
+                 output=["n", "seen[1]", "seen[2]"])
+    r = r[away(r["time"], [0.3, 0.6])]
+    t = r["time"]
+    assert np.array_equal(r["seen[1]"], t > 0.3) and np.array_equal(r["seen[2]"], t > 0.6)
+    assert np.array_equal(r["n"], np.select([t < 0.3, t < 0.6], [0, 1], 2))
+
+
 # ---- functions with several outputs ------------------------------------------------------
 
 @pytest.mark.parametrize("interface", INTERFACES)
@@ -675,7 +685,7 @@ CORPUS = [
     "InitialDiscreteTests.Thermostat", "InitialDiscreteTests.FromParameter",
     "InitialDiscreteTests.WithFreeState",
     "AlgorithmTests.Saturation", "AlgorithmTests.Feedback", "AlgorithmTests.Chained",
-    "AlgorithmTests.Counter", "AlgorithmTests.CallOfTwoOutputs",
+    "AlgorithmTests.Counter", "AlgorithmTests.CallOfTwoOutputs", "AlgorithmTests.WholeArray",
     "FunctionOutputTests.Polar", "FunctionOutputTests.ArrayOutput",
     "FunctionOutputTests.ArrayThenScalar", "FunctionOutputTests.SkippedOutputs",
     "ParameterTests.StringSelects", "ParameterTests.ConstantSubscript",

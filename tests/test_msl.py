@@ -523,6 +523,22 @@ def test_an_error_in_a_librarys_c_code_fails_the_initialisation_with_its_message
 
 @needs_msl
 @pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_an_integer_table_steps_through_its_values(table_fmu, interface):
+    """Blocks.Sources.IntegerTable (a CombiTimeTable of constant segments, startTime = -inf):
+    its when {time >= pre(nextTimeEvent), initial()} is active during the initialization
+    (MLS 8.6), so the table's next event is known before its value is read.  Against the
+    table; the FMU crashed in ModelicaStandardTables.c before (an interval index of -2)."""
+    from fmpy import simulate_fmu
+    result = simulate_fmu(table_fmu("IntegerSteps"), fmi_type=interface, stop_time=7.0,
+                          output_interval=0.25, output=["y"])
+    t = result["time"]
+    off = np.min(np.abs(t[:, None] - np.array([1, 2, 3, 4, 6])[None, :]), axis=1) > 1e-9
+    expected = np.select([t < 1, t < 2, t < 3, t < 4, t < 6], [0, 2, 4, 6, 4], 2)
+    assert np.array_equal(result["y"][off], expected[off])
+
+
+@needs_msl
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
 def test_a_clutch_whose_friction_is_a_table_slides_then_locks(table_fmu, interface):
     """The MSL's Clutch binds `mu0` to a function of its friction table, an external object:
     rumoca 0.10.2 counts that binding as an equation (the model "unbalanced"), so the exporter

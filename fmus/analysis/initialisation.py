@@ -158,6 +158,10 @@ def plan(model: ir.FlatModel, roles: Roles, what: str, pre_as_value,
     free = [s for s in roles.states if model.variables[s].fixed is not True]
     unknowns = ([n for n, k in kind.items() if k in (Role.UNKNOWN, Role.DERIVATIVE)]
                 + free + [d for d in discretes if kind.get(d) != Role.UNKNOWN] + params)
+    # what a when-clause on initial() assigns, which its initial equation gives (pre(v) stays
+    # v.start where that is fixed)
+    unknowns += [v for v in dict.fromkeys(model.initial_when_targets)
+                 if v not in unknowns and kind.get(v) != Role.UNKNOWN]
     fixed = [_equation(n, start, model.variables[n], "fixed start value")
              for n, start in candidates]
     defaults = [_equation(s, _start_of(model.variables[s]), model.variables[s],

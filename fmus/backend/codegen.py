@@ -1166,7 +1166,8 @@ def _model_definition(c: CModel, slots: list, guid: str, max_block: int, solver_
         defs.append(text)
         refs[t + "kinds"] = c_string("".join(s.kind for s in of_type))
     initial_conditions = (
-        [int(_mentions_phase(cond, "initial")) for cond in model.when_conditions]
+        [int(_mentions_phase(cond, "initial") and k not in model.initialized_conditions)
+         for k, cond in enumerate(model.when_conditions)]
         + [int(k in model.initial_algorithm_conditions) for k in range(model.n_algorithm_conditions)])
     text, initial_ref = _c_array("unsigned char", "initial_conditions",
                                  [str(c) for c in initial_conditions] if any(initial_conditions)

@@ -29,13 +29,17 @@ class Algorithms:
         function = ir.Function(name=f"{self.model_name}.{name}", inputs=[], outputs=[],
                                locals=[], body=[], location=where)
         outputs, starts = {}, []
-        for ref in section["outputs"]:
-            target = ref["name"]
+        # an array the algorithm assigns is its elements (Blocks.Sources.RadioButtonSource's
+        # pre_reset := pre(reset))
+        targets = [element for ref in section["outputs"] for element in
+                   (self.arrays[ref["name"]][1] if ref["name"] not in self.variables
+                    and ref["name"] in self.arrays else [ref["name"]])]
+        for target in targets:
             if target in outputs:   # rumoca lists a variable once per assignment
                 continue
             k = len(outputs)
             if target not in self.variables:
-                self.unsupported(f"an algorithm assigning {target} (not a scalar variable)",
+                self.unsupported(f"an algorithm assigning {target} (not a variable)",
                                  Context(where=where), section)
             var = self.variables[target]
             local = f"out{k + 1}"
@@ -68,10 +72,12 @@ class Algorithms:
     def algorithm_read(self, value, ctx, node):
         """The local of the algorithm function that stands for a value it reads."""
         scope = ctx.algorithm
+        if isinstance(value, arrays.Array) and not ctx.argument:
+            # outside a call's arguments an array is its elements (an assignment of the
+            # whole array, a when-condition of a vector): each read on its own
+            return arrays.Array(value.shape, tuple(self.algorithm_read(item, ctx, node)
+                                                   for item in value.items))
         if isinstance(value, arrays.Array):
-            if not ctx.argument:
-                self.unsupported("a whole array in an algorithm outside a function argument",
-                                 ctx, node)
             value = value.origin if value.origin is not None else ir.ArrayArg(
                 None, value.shape, None, value.items)
         if isinstance(value, ir.Ref) and value.name in scope.outputs:
@@ -164,7 +170,17 @@ class Algorithms:
             if kind == "Assignment" and ctx.algorithm is not None \
                     and body["comp"]["parts"][0]["ident"] not in {a.name for a in ctx.function.locals}:
                 target = self.algorithm_target(body["comp"], ctx, node)
-                result.append(ir.Statement("assign", target, self.expr(body["value"], ctx)))
+                value = self.value(body["value"], ctx) if isinstance(target, arrays.Array) \
+                    else self.expr(body["value"], ctx)
+                if isinstance(target, arrays.Array):
+                    if not (isinstance(target, arrays.Array) and isinstance(value, arrays.Array)
+                            and target.shape == value.shape):
+                        self.fail("an array assigned in an algorithm from a value of another "
+                                  "shape", ctx, node)
+                    result += [ir.Statement("assign", t, v)
+                               for t, v in zip(target.items, value.items)]
+                else:
+                    result.append(ir.Statement("assign", target, value))
             elif kind == "Assignment":
                 parts = body["comp"]["parts"]
                 if len(parts) != 1:
@@ -422,11 +438,13 @@ class Algorithms:
             kind, cond = tag(block["cond"])
             conditions = []
             for element in cond["elements"] if kind == "Array" else [block["cond"]]:
-                value = self.expr(element, ctx)
-                if self.reads_initial(value):
-                    self.initial_algorithm_conditions.add(self.n_algorithm_conditions)
-                conditions.append((self.n_algorithm_conditions, value))
-                self.n_algorithm_conditions += 1
+                value = self.value(element, ctx)
+                # a vector condition (`when pre_reset then` of a Boolean array) is its elements
+                for item in value.items if isinstance(value, arrays.Array) else [value]:
+                    if self.reads_initial(item):
+                        self.initial_algorithm_conditions.add(self.n_algorithm_conditions)
+                    conditions.append((self.n_algorithm_conditions, item))
+                    self.n_algorithm_conditions += 1
             statements = self.statements(block["stmts"], ctx.but(top=None))
             branches.append((tuple(conditions), statements))
         return ir.Statement("when", branches=branches)
@@ -448,6 +466,11 @@ class Algorithms:
                                  "is not a constant", ctx, node)
             parts.append(part["ident"] + (f"[{','.join(map(str, subs))}]" if subs else ""))
         name = ".".join(parts)
+        if name not in ctx.algorithm.outputs and name in self.arrays and name not in self.variables:
+            shape, elements = self.arrays[name]   # the whole array: its elements' locals
+            if all(e in ctx.algorithm.outputs for e in elements):
+                return arrays.Array(shape, tuple(ir.Local(ctx.algorithm.outputs[e])
+                                                 for e in elements))
         if name not in ctx.algorithm.outputs:
             self.fail(f"the algorithm assigns {name}, which rumoca did not list as its output",
                       ctx, node)

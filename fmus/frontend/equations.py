@@ -106,6 +106,37 @@ class Equations:
                 result.append(ir.Equation(r, ctx.where, _equation_text(r)))
         return result
 
+    def active_at_initialization(self, whens: list, conditions: list):
+        """The when-clauses whose first branch's condition reads initial(), whose equations
+        are active during the initialization (MLS 8.6): ([(target, its initial equation)],
+        the branch's condition numbers).  So the initialization solves them with the rest,
+        in order: the MSL's CombiTimeTable computes its next event by a when {time >=
+        pre(nextTimeEvent), initial()} before its value is read, and the table's C code
+        reads out of bounds where the value is read first.  A clause with reinit() or
+        terminate() in that branch, or one that reads pre() of what it assigns without that
+        variable's start being fixed (pre(v) is then v itself at the initialization), fires
+        when the initialization ends instead, as before."""
+        targets, initialized = [], set()
+        for clause in whens:
+            indices, actions = clause.branches[0]
+            if not any(isinstance(n, ir.Phase) and n.name == "initial"
+                       for c in indices for n in ir.walk(conditions[c])):
+                continue
+            if not actions or not all(isinstance(a, tuple) for a in actions):
+                continue
+            assigned = {target for target, _ in actions}
+            if any(isinstance(n, ir.Pre) and n.name in assigned
+                   and self.variables[n.name].fixed is not True
+                   for _, value in actions for n in ir.walk(value)):
+                continue
+            for target, value in actions:
+                targets.append((target, ir.Equation(
+                    ir.Op("-", (ir.Ref(target), value)), clause.location,
+                    f"{target} = {ir.format_expr(value)} (a when-clause on initial(), active "
+                    "during the initialization)")))
+            initialized |= set(indices)
+        return targets, frozenset(initialized)
+
     def when_clause(self, chain: dict, conditions: list) -> ir.WhenClause:
         branches = []
         where = None

@@ -106,6 +106,8 @@ class Translator(Declarations, Equations, Algorithms, ExternalFunctions, Express
                 checks += self.checks(section, True)
         conditions: list = []
         whens = [self.when_clause(chain, conditions) for chain in flat.get("when_chains", [])]
+        targets, initialized = self.active_at_initialization(whens, conditions)
+        initial += [eq for _, eq in targets]
         assertions = [self.assertion(a, False) for a in flat.get("assert_equations") or []]
         assertions += [self.assertion(a, True)
                        for a in flat.get("initial_assert_equations") or []]
@@ -134,5 +136,6 @@ class Translator(Declarations, Equations, Algorithms, ExternalFunctions, Express
             terminate_messages=self.terminate_messages,
             n_algorithm_conditions=self.n_algorithm_conditions,
             initial_algorithm_conditions=frozenset(self.initial_algorithm_conditions),
+            initial_when_targets=tuple(t for t, _ in targets), initialized_conditions=initialized,
             assertions=assertions,
             destructors=destructors)

@@ -81,5 +81,16 @@ package AlgorithmTests "Algorithm sections in models (one assigned variable each
     end when;
     annotation(Documentation(info = "<html><p>s = 10 t + 3 and p = 30 t, t = 0.25 floor(t/0.25): the samples of 0.25 s from t = 0 on.</p></html>"));
   end CallOfTwoOutputs;
+  model WholeArray "An algorithm assigning a whole Boolean array, and a when-statement on the vector (Blocks.Sources.RadioButtonSource's pre_reset := pre(reset); when pre_reset then ...)"
+    Boolean above[2] = {time > 0.3, time > 0.6} "time > 0.3, time > 0.6";
+    Boolean seen[2] "above, assigned whole in the algorithm";
+    Integer n(start = 0, fixed = true) "Rises of an element of seen";
+  algorithm
+    seen := above;
+    when seen then
+      n := pre(n) + 1;
+    end when;
+    annotation(Documentation(info = "<html><p>n = 0 until 0.3, 1 until 0.6, then 2.</p></html>"));
+  end WholeArray;
   annotation(Documentation(info = "<html><p>Test models of algorithm sections.</p></html>"));
 end AlgorithmTests;

@@ -13,6 +13,12 @@ package MslTableTests "The MSL's tables (Modelica.Blocks.Sources.CombiTimeTable,
     annotation(Documentation(info = "<html><p>The constructor of the table fails with the MSL's message.</p></html>"));
   end TimesNotIncreasing;
 
+  model IntegerSteps "Blocks.Sources.IntegerTable: a CombiTimeTable of constant segments from startTime = -inf"
+    Modelica.Blocks.Sources.IntegerTable integerTable(table = [0, 0; 1, 2; 2, 4; 3, 6; 4, 4; 6, 2]) "the steps";
+    Integer y = integerTable.y "the table's value";
+    annotation(Documentation(info = "<html><p>Closed form: 0, 2, 4, 6, 4 from t = 0, 1, 2, 3, 4, and 2 from t = 6 on (HoldLastPoint). The table's next event is computed by a when-clause on initial() before its value is read (MLS 8.6); read first, the MSL's C code indexed out of its bounds and the FMU crashed.</p></html>"));
+  end IntegerSteps;
+
   model ClutchOfTwoInertias "two inertias, one spinning, joined by a closed clutch: they slide, then lock"
     Modelica.Mechanics.Rotational.Components.Inertia fast(J = 1, w(start = 10, fixed = true), phi(start = 0, fixed = true)) "spins at 10 rad/s";
     Modelica.Mechanics.Rotational.Components.Inertia still(J = 1, w(start = 0, fixed = true), phi(start = 0, fixed = true)) "at rest";
