@@ -671,7 +671,14 @@ def test_homotopy_is_its_actual_argument(corpus_fmu, interface):
         assert np.max(np.abs(r[name] - np.exp(-rate * t))) < STATE_ERROR, name
 
 
-# ---- every model of the corpus --------------------------------------------------------------
+@pytest.mark.parametrize("interface", INTERFACES)
+def test_homotopy_initializes_from_the_simplified_model(corpus_fmu, interface):
+    """MLS 3.7.4.4: the initialization is solved with `simplified` first and then with
+    `actual` from that solution (the MSL's op amps choose their saturated branch so,
+    homotopyType = LowerLimit): x*x = 4 has the root -2 next to x + 2 = 0, where Newton from
+    the start value 1 alone finds +2."""
+    r = simulate(corpus_fmu("ExpressionTests.HomotopyRoot"), interface, 1.0, output=["x"])
+    assert np.max(np.abs(r["x"] + 2)) < 1e-10
 
 CORPUS = [
     "EnumerationTests.ModeSwitch", "EnumerationTests.Comparisons", "EnumerationTests.IndexedByMode",
@@ -694,7 +701,7 @@ CORPUS = [
     "AnnotationTests.Cooling", "ModifierTests.ExtendsModifier", "ModifierTests.DottedModifier",
     "ModifierTests.ReleasedExtended", "ModifierTests.NestedBinding",
     "ModifierTests.ModifiedElementValue",
-    "ExpressionTests.Homotopy", "MslNeedsTests.RootsOfTheInputsSize",
+    "ExpressionTests.Homotopy", "ExpressionTests.HomotopyRoot", "MslNeedsTests.RootsOfTheInputsSize",
     "MslNeedsTests.OutputSizedByAParameter", "MslNeedsTests.IdealDiodeHalfWave",
     "ExtrapolationTests.Ramp", "ExtrapolationTests.NotInTime",
 ]

@@ -1182,6 +1182,7 @@ def _model_definition(c: CModel, slots: list, guid: str, max_block: int, solver_
          for a in model.assertions])
     defs.append(text)
     uses_terminal = any(_mentions_phase(e, "terminal") for e in _model_expressions(model))
+    uses_homotopy = any(_mentions_phase(e, "homotopy") for e in _model_expressions(model))
     counts = {t: sum(1 for s in slots if s.type == t)
               for t in (ir.REAL, ir.INTEGER, ir.BOOLEAN, ir.OBJECT)}
     return [d for d in defs if d] + [
@@ -1198,6 +1199,7 @@ def _model_definition(c: CModel, slots: list, guid: str, max_block: int, solver_
             f"    .n_time_events = {model.n_time_events}, .n_samples = {model.n_samples}, "
             f".n_delays = {model.n_delays},",
             f"    .initial_conditions = {initial_ref}, .uses_terminal = {int(uses_terminal)},",
+            f"    .uses_homotopy = {int(uses_homotopy)},",
             f"    .n_terminate_messages = {len(model.terminate_messages)}, "
             f".terminate_messages = {messages_ref},",
             f"    .n_assertions = {len(model.assertions)}, .assertions = {assertions_ref},",

@@ -41,7 +41,18 @@ class BuiltinCalls:
         if fname == "NoEvent":
             return self.value(args[0], ctx.but(no_event=True))
         if fname == "Homotopy":
-            return self.value(args[self.homotopy_actual(body, ctx, node)], ctx)
+            actual = self.homotopy_actual(body, ctx, node)
+            value = self.value(args[actual], ctx)
+            if ctx.function is not None:
+                return value
+            simplified = self.value(args[1 - actual], ctx)
+            if simplified == value or isinstance(value, arrays.Array) \
+                    or isinstance(simplified, arrays.Array):
+                return value
+            # the initialization is solved with `simplified` first, then with `actual` from
+            # that solution (MLS 3.7.4.4: a homotopy from the simplified to the actual model, in
+            # one step); in simulation it is `actual`
+            return ir.If(((ir.Phase("homotopy"), simplified),), value)
         if fname == "Smooth":
             return self.value(args[1], ctx.but(no_event=True))
         if fname == "Size":
@@ -75,8 +86,8 @@ class BuiltinCalls:
 
     def homotopy_actual(self, body, ctx, node) -> int:
         """The index in rumoca's arguments of homotopy(actual, simplified)'s `actual`, the
-        expression that applies in simulation (MLS 3.7.4; the exporter has no homotopy
-        initialisation, so `simplified` is not used).  rumoca 0.10.2 drops the argument names:
+        expression that applies in simulation (MLS 3.7.4; `simplified` is the other one, which
+        the initialization is solved with first).  rumoca 0.10.2 drops the argument names:
         homotopy(simplified = s, actual = a) has the arguments [s, a]; the names are read in
         the source text of the call.  Raises ModelError if they cannot be read."""
         text = self.sources.text(body.get("span"))

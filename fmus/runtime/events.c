@@ -310,8 +310,31 @@ int initialize_model(ModelInstance *m) {
     m->is_initial = 1;
     RUNTIME(m)->parameters_changed = 0;
     RUNTIME(m)->terminate_requested = 0; /* the initialisation is done afresh */
-    if (MODEL.calculate_parameters(m) != MODEL_OK ||
-        checked(m, MODEL.initialize(m)) != MODEL_OK || check_finite(m) != MODEL_OK)
+    if (MODEL.calculate_parameters(m) != MODEL_OK) return MODEL_ERROR;
+    if (MODEL.uses_homotopy) {
+        /* MLS 3.7.4.4: the simplified model first; its continuous Reals are where the actual
+         * one's solve starts (pre() still holds the start values: the discrete variables go
+         * back to them).  Where the simplified one fails, the actual one starts as it would
+         * without it, from the start values */
+        RuntimeData *rt = RUNTIME(m);
+        const int quiet = rt->quiet;
+        rt->quiet = 1;   /* a failure of the simplified model is no error of the FMU */
+        m->is_homotopy = 1;
+        const int simplified = MODEL.initialize(m) == MODEL_OK && check_finite(m) == MODEL_OK;
+        m->is_homotopy = 0;
+        rt->quiet = quiet;
+        if (!simplified) {
+            log_info(m, "homotopy: the initialization of the simplified model failed (%s); the "
+                     "actual model is solved from the start values", rt->message);
+            memcpy(m->r, m->pre_r, MODEL.n_reals * sizeof(double));
+        }
+        rt->message[0] = '\0';
+        for (size_t k = 0; k < rt->n_discrete_reals; k++)
+            m->r[rt->discrete_reals[k]] = m->pre_r[rt->discrete_reals[k]];
+        memcpy(m->i, m->pre_i, MODEL.n_integers * sizeof(int));
+        memcpy(m->b, m->pre_b, MODEL.n_booleans * sizeof(int));
+    }
+    if (checked(m, MODEL.initialize(m)) != MODEL_OK || check_finite(m) != MODEL_OK)
         return MODEL_ERROR;
     /* pre_cond = cond: no when-clause fires at the start merely because its condition is true */
     save_discrete_pre(m);

@@ -63,6 +63,8 @@ typedef struct {
      * initialisation when it is true there); NULL: none does. */
     const unsigned char *initial_conditions;
     int uses_terminal;                /* terminal() is read: fmi2Terminate runs a last event */
+    int uses_homotopy;                /* homotopy() with a simplified expression: the
+                                       * initialisation is solved with it first */
     size_t n_terminate_messages;      /* the messages of terminate(), by request_terminate's k */
     const char *const *terminate_messages;
     size_t n_assertions;              /* the assert()s, by assertion_failed's k */
@@ -162,6 +164,8 @@ struct ModelInstance {
     int *rel;               /* frozen relation values, one per relation */
     int *cond, *pre_cond;   /* when-conditions now and at the previous event iteration */
     int is_initial;         /* initial(): during the initialisation */
+    int is_homotopy;        /* homotopy(actual, simplified) is simplified: in the first solve
+                             * of the initialisation (MLS 3.7.4.4) */
     int is_terminal;        /* terminal(): in the last event iteration, in fmi2Terminate */
 };
 
