@@ -570,6 +570,34 @@ def test_lotka_volterra_conserves_its_first_integral(corpus_fmu, interface):
     assert r["x"].min() < 0.5 < r["x"].max()   # it oscillates
 
 
+def test_the_nominal_values_of_the_states_scale_an_importers_tolerance(corpus_fmu):
+    """fmi2GetNominalsOfContinuousStates gives each state's declared nominal value, 1 where
+    none is declared (it gave 1 for all).  fmpy's CVode takes rtol * nominal as a state's
+    absolute tolerance: the MSL's ElasticBearing (w_rel with nominal 1e-4) was 8.3e-4 off in
+    ME at rtol 1e-6 and now passes its tube of +-2e-6."""
+    import ctypes
+    import shutil
+    import tempfile
+
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Model
+    fmu = corpus_fmu("SolverTests.SmallDecay")
+    description = read_model_description(fmu)
+    directory = extract(fmu, unzipdir=tempfile.mkdtemp(prefix="nominals-"))
+    model = FMU2Model(guid=description.guid, unzipDirectory=directory, instanceName="nominals",
+                      modelIdentifier=description.modelExchange.modelIdentifier)
+    model.instantiate()
+    model.setupExperiment(startTime=0.0)
+    model.enterInitializationMode()
+    model.exitInitializationMode()
+    nominals = (ctypes.c_double * 2)()
+    model.getNominalsOfContinuousStates(nominals, 2)
+    model.terminate()
+    model.freeInstance()
+    shutil.rmtree(directory, ignore_errors=True)
+    assert sorted(nominals) == [1e-6, 1.0]
+
+
 # ---- attributes and annotations ----------------------------------------------------------
 
 def test_display_units_and_the_experiment_annotation(corpus_fmu):
@@ -697,7 +725,7 @@ CORPUS = [
     "FunctionOutputTests.ArrayThenScalar", "FunctionOutputTests.SkippedOutputs",
     "ParameterTests.StringSelects", "ParameterTests.ConstantSubscript",
     "ParameterTests.EvaluatedSizes", "ParameterTests.Ranges",
-    "SolverTests.PredatorPreySteadyState", "SolverTests.PredatorPrey",
+    "SolverTests.PredatorPreySteadyState", "SolverTests.PredatorPrey", "SolverTests.SmallDecay",
     "AnnotationTests.Cooling", "ModifierTests.ExtendsModifier", "ModifierTests.DottedModifier",
     "ModifierTests.ReleasedExtended", "ModifierTests.NestedBinding",
     "ModifierTests.ModifiedElementValue",

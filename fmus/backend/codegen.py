@@ -1143,6 +1143,11 @@ def _model_definition(c: CModel, slots: list, guid: str, max_block: int, solver_
     defs.append(text)
     text, ders_ref = _c_array("fmi2ValueReference", "derivative_vrs", der_vrs)
     defs.append(text)
+    nominals = [float(model.variables[s].nominal) if (model.variables[s].nominal or 0) > 0 else 1.0
+                for s in c.state_names]
+    text, nominals_ref = _c_array("double", "state_nominals", [repr(x) for x in nominals]
+                                  if any(x != 1.0 for x in nominals) else [])
+    defs.append(text)
     text, zero_columns_ref = _c_array(
         "unsigned char", "zero_jacobian_column",
         [str(int(s in zero_columns)) for s in c.state_names] if zero_columns else [])
@@ -1191,7 +1196,7 @@ def _model_definition(c: CModel, slots: list, guid: str, max_block: int, solver_
             f"    .n_reals = {counts[ir.REAL]}, .n_integers = {counts[ir.INTEGER]}, "
             f".n_booleans = {counts[ir.BOOLEAN]},",
             f"    .n_states = {len(state_vrs)}, .state_vrs = {states_ref}, "
-            f".derivative_vrs = {ders_ref},",
+            f".derivative_vrs = {ders_ref}, .state_nominals = {nominals_ref},",
             f"    .zero_jacobian_column = {zero_columns_ref}, .autonomous = {int(autonomous)},",
             f"    .n_event_indicators = {model.n_relations}, "
             f".n_when_conditions = {len(model.when_conditions) + model.n_algorithm_conditions},",

@@ -1441,7 +1441,9 @@ fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal
         return wrong_size(m, "fmi2GetNominalsOfContinuousStates", "nx", nx, MODEL.n_states);
     if (nx > 0 && null_argument(m, "fmi2GetNominalsOfContinuousStates", "x_nominal[]", x_nominal))
         return fmi2Error;
-    for (size_t k = 0; k < nx; k++) x_nominal[k] = 1.0;
+    /* the declared nominal values (an importer's integrator scales its absolute tolerances by
+     * them: fmpy's CVode takes rtol * nominal) */
+    for (size_t k = 0; k < nx; k++) x_nominal[k] = MODEL.state_nominals ? MODEL.state_nominals[k] : 1.0;
     return fmi2OK;
 }
 

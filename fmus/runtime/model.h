@@ -46,6 +46,8 @@ typedef struct {
     size_t n_reals, n_integers, n_booleans; /* sizes of r, i, b (value references 0..n-1) */
     size_t n_states;                  /* continuous states */
     const fmi2ValueReference *state_vrs;      /* Real value reference of each state */
+    const double *state_nominals;             /* each state's nominal value, where one is
+                                               * declared (else NULL: all 1) */
     const fmi2ValueReference *derivative_vrs; /* Real value reference of each derivative */
     /* Per state: 1 if no derivative depends on it (a quadrature such as a fuel mass or an
      * energy integral), so its column of df/dx is zero and is not computed; NULL: none is. */

@@ -33,5 +33,13 @@ steady state is (0, 0); from (1, 1) it is (d/c, a/b).</p></html>"));
     V = c * x - d * log(x) + b * y - a * log(y);
     annotation(Documentation(info = "<html><p>V is a first integral of the system.</p></html>"));
   end PredatorPrey;
+  model SmallDecay "a state of size 1e-6 with its nominal value: an importer's integrator scales its absolute tolerance by it"
+    Real x(start = 1e-6, fixed = true, nominal = 1e-6) "1e-6 exp(-t)";
+    Real y(start = 1, fixed = true) "exp(-t), nominal 1";
+  equation
+    der(x) = -x;
+    der(y) = -y;
+    annotation(Documentation(info = "<html><p>x = 1e-6 exp(-t), y = exp(-t); fmi2GetNominalsOfContinuousStates gives 1e-6 and 1.</p></html>"));
+  end SmallDecay;
   annotation(Documentation(info = "<html><p>Test models of the solver.</p></html>"));
 end SolverTests;
