@@ -461,7 +461,7 @@ def msl_fmu(tmp_path_factory):
 
 
 # Slow tier: each example is an MSL build (5-25 s cold, through the FMU cache after) and a run
-# (146 runs: about 2 min on two cores with the FMUs cached).
+# (147 runs: about 2 min on two cores with the FMUs cached).
 @pytest.mark.slow
 @needs_msl
 @pytest.mark.parametrize("name,mode", [(n, m) for n, modes in PASSING for m in modes],
