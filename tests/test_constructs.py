@@ -572,9 +572,10 @@ def test_lotka_volterra_conserves_its_first_integral(corpus_fmu, interface):
 
 def test_the_nominal_values_of_the_states_scale_an_importers_tolerance(corpus_fmu):
     """fmi2GetNominalsOfContinuousStates gives each state's declared nominal value, 1 where
-    none is declared (it gave 1 for all).  fmpy's CVode takes rtol * nominal as a state's
-    absolute tolerance: the MSL's ElasticBearing (w_rel with nominal 1e-4) was 8.3e-4 off in
-    ME at rtol 1e-6 and now passes its tube of +-2e-6."""
+    none is declared (it gave 1 for all); a nominal given by parameters is their value when
+    the model is translated (they stay tunable), in the model description too.  fmpy's CVode
+    takes rtol * nominal as a state's absolute tolerance: the MSL's ElasticBearing (w_rel
+    with nominal 1e-4) was 8.3e-4 off in ME at rtol 1e-6 and now passes its tube of +-2e-6."""
     import ctypes
     import shutil
     import tempfile
@@ -596,6 +597,9 @@ def test_the_nominal_values_of_the_states_scale_an_importers_tolerance(corpus_fm
     model.freeInstance()
     shutil.rmtree(directory, ignore_errors=True)
     assert sorted(nominals) == [1e-6, 1.0]
+    variables = {v.name: v for v in description.modelVariables}
+    assert float(variables["x"].nominal) == 1e-6
+    assert variables["size"].causality == "parameter" and variables["size"].variability == "tunable"
 
 
 # ---- attributes and annotations ----------------------------------------------------------

@@ -4,6 +4,7 @@ of their bindings."""
 from __future__ import annotations
 
 import itertools
+import math
 
 from .. import ir
 from ..errors import ModelError
@@ -48,6 +49,22 @@ class Declarations:
             if candidates:
                 found[canonical] = candidates[0]
         return found
+
+    def nominal_value(self, e, ctx):
+        """The nominal value (a scaling hint: the model description's `nominal` and the
+        states' nominals an importer's integrator scales its tolerances by): a literal, or an
+        expression of parameters evaluated at their values when the model is translated (the
+        MSL's `phi_rel(nominal = if phi_nominal >= eps then phi_nominal else 1)`), which stay
+        tunable.  None where there is none, or it is not a positive finite number."""
+        value = _number(e)
+        if value is None and e is not None:
+            before = set(self.structural), dict(self._known)
+            try:
+                value = float(self.known(e, ctx, None, "the nominal value"))
+            except (ModelError, TypeError, ValueError):
+                value = None
+            self.structural, self._known = before
+        return value if value is not None and math.isfinite(value) and value > 0 else None
 
     def kinds(self, name: str, var: dict):
         ctx = Context(where=self.sources.location(var.get("source_span")))
@@ -136,7 +153,7 @@ class Declarations:
                 binding=binding, unit=var.get("unit"), display_unit=var.get("display_unit"),
                 description=var.get("description"),
                 min=_number(limits["min"][k]), max=_number(limits["max"][k]),
-                nominal=_number(limits["nominal"][k]),
+                nominal=self.nominal_value(limits["nominal"][k], ctx),
                 array=name if dims else None, location=ctx.where, enumeration=enumeration,
                 state_select=str(var.get("state_select") or "Default").lower())
 

@@ -34,7 +34,8 @@ steady state is (0, 0); from (1, 1) it is (d/c, a/b).</p></html>"));
     annotation(Documentation(info = "<html><p>V is a first integral of the system.</p></html>"));
   end PredatorPrey;
   model SmallDecay "a state of size 1e-6 with its nominal value: an importer's integrator scales its absolute tolerance by it"
-    Real x(start = 1e-6, fixed = true, nominal = 1e-6) "1e-6 exp(-t)";
+    parameter Real size = 1e-6 "The state's size, its nominal value";
+    Real x(start = size, fixed = true, nominal = size) "1e-6 exp(-t)";
     Real y(start = 1, fixed = true) "exp(-t), nominal 1";
   equation
     der(x) = -x;
