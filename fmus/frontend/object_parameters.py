@@ -42,9 +42,11 @@ def rewrite(path: str, text: str, object_classes: set) -> tuple[str, list]:
     index._index(path, text)
     edits, rewritten = [], []
     for info in index.classes.values():
-        for visibility, first, last, declaration in _object_bound_parameters(info, object_classes):
+        for visibility, first, last, declaration, binding_end in _object_bound_parameters(
+                info, object_classes):
             edits.append((info.tokens[first].start, info.tokens[last].start + 1,
-                          _computed_by_initialisation(info, first, last, declaration, visibility)))
+                          _computed_by_initialisation(info, first, last, declaration,
+                                                      binding_end, visibility)))
             rewritten.append(f"{info.name}.{declaration[2]}")
     for start, end, replacement in sorted(edits, reverse=True):
         text = text[:start] + replacement + text[end:]
@@ -89,13 +91,13 @@ def _declaration(tokens, first, last):
         type_name = tokens[k + 1].text
         k += 2
     if k < last and tokens[k].text == "[":
-        k = _matching(tokens, k) + 1
+        k = _closing(tokens, k) + 1
     if k >= last or tokens[k].kind != "ident":
         return None
     name_at = k
     k += 1
     if k < last and tokens[k].text == "[":
-        k = _matching(tokens, k) + 1
+        k = _closing(tokens, k) + 1
     modification = None
     if k < last and tokens[k].text == "(":
         modification = k
@@ -110,25 +112,16 @@ def _declaration(tokens, first, last):
     return prefixes, type_name, tokens[name_at].text, name_at, modification, equals
 
 
-def _matching(tokens, k) -> int:
-    depth = 0
-    for j in range(k, len(tokens)):
-        depth += tokens[j].text == "["
-        depth -= tokens[j].text == "]"
-        if depth == 0:
-            return j
-    return len(tokens)
-
-
 def _object_bound_parameters(info, object_classes):
-    """(visibility, first token, last token, _declaration's tuple) of each declaration of the
-    class to rewrite."""
+    """(visibility, first token, last token, _declaration's tuple, the index of the token after
+    the binding) of each declaration of the class to rewrite."""
     tokens, declarations = info.tokens, []
     for visibility, first, last in _statements(info):
         found = _declaration(tokens, first, last)
         if found is not None:
             declarations.append((visibility, first, last, found))
-    objects = {d[3][2] for d in declarations if d[3][1] in object_classes}
+    objects = {name for _, _, _, (_, type_name, name, *_) in declarations
+               if type_name in object_classes}
     if not objects:
         return
     for visibility, first, last, declaration in declarations:
@@ -141,7 +134,7 @@ def _object_bound_parameters(info, object_classes):
         if modification is not None and any(t.text == "fixed" for t in
                                             tokens[modification:_closing(tokens, modification)]):
             continue
-        yield visibility, first, last, declaration
+        yield visibility, first, last, declaration, binding_end
 
 
 def _binding_end(tokens, k, last) -> int:
@@ -156,14 +149,13 @@ def _binding_end(tokens, k, last) -> int:
     return last
 
 
-def _computed_by_initialisation(info, first, last, declaration, visibility) -> str:
+def _computed_by_initialisation(info, first, last, declaration, binding_end, visibility) -> str:
     """The replacement of the declaration tokens[first..last] (`declaration` as _declaration
-    gives it): the parameter with fixed = false, the initial equation of its binding, the
-    section reopened; as many line breaks as before."""
+    gives it, its binding ending before token binding_end): the parameter with fixed = false,
+    the initial equation of its binding, the section reopened; as many line breaks as before."""
     text, tokens = info.text, info.tokens
     start, end = tokens[first].start, tokens[last].start + 1
     _, _, name, name_at, modification, equals = declaration
-    binding_end = _binding_end(tokens, equals + 1, last)
     head_end = tokens[name_at].start + len(tokens[name_at].text)
     if modification is None:
         declared = text[start:head_end] + text[head_end:tokens[equals].start].rstrip() + \

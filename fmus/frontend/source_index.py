@@ -282,13 +282,17 @@ def _statement_end(tokens, k) -> int:
     return k
 
 
+_CLOSE = {"(": ")", "[": "]", "{": "}"}
+
+
 def _closing(tokens, k) -> int:
-    """Index of the parenthesis closing the one at k."""
+    """Index of the bracket closing the one at k (a parenthesis, [ or {)."""
+    opening = tokens[k].text
     depth = 0
     for j in range(k, len(tokens)):
-        if tokens[j].text == "(":
+        if tokens[j].text == opening:
             depth += 1
-        elif tokens[j].text == ")":
+        elif tokens[j].text == _CLOSE[opening]:
             depth -= 1
             if depth == 0:
                 return j
