@@ -1143,8 +1143,7 @@ def _model_definition(c: CModel, slots: list, guid: str, max_block: int, solver_
     defs.append(text)
     text, ders_ref = _c_array("fmi2ValueReference", "derivative_vrs", der_vrs)
     defs.append(text)
-    nominals = [float(model.variables[s].nominal) if (model.variables[s].nominal or 0) > 0 else 1.0
-                for s in c.state_names]
+    nominals = [float(model.variables[s].nominal or 1.0) for s in c.state_names]   # (> 0)
     text, nominals_ref = _c_array("double", "state_nominals", [repr(x) for x in nominals]
                                   if any(x != 1.0 for x in nominals) else [])
     defs.append(text)

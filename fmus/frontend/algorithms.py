@@ -167,20 +167,16 @@ class Algorithms:
         result = []
         for node in nodes:
             kind, body = tag(node)
-            if kind == "Assignment" and ctx.algorithm is not None \
-                    and body["comp"]["parts"][0]["ident"] not in {a.name for a in ctx.function.locals}:
+            if kind == "Assignment" and _assigns_model_variable(body["comp"], ctx):
                 target = self.algorithm_target(body["comp"], ctx, node)
-                value = self.value(body["value"], ctx) if isinstance(target, arrays.Array) \
-                    else self.expr(body["value"], ctx)
-                if isinstance(target, arrays.Array):
-                    if not (isinstance(target, arrays.Array) and isinstance(value, arrays.Array)
-                            and target.shape == value.shape):
-                        self.fail("an array assigned in an algorithm from a value of another "
-                                  "shape", ctx, node)
-                    result += [ir.Statement("assign", t, v)
-                               for t, v in zip(target.items, value.items)]
-                else:
-                    result.append(ir.Statement("assign", target, value))
+                if not isinstance(target, arrays.Array):
+                    result.append(ir.Statement("assign", target, self.expr(body["value"], ctx)))
+                    continue
+                value = self.value(body["value"], ctx)
+                if not (isinstance(value, arrays.Array) and value.shape == target.shape):
+                    self.fail("an array assigned in an algorithm from a value of another shape",
+                              ctx, node)
+                result += [ir.Statement("assign", t, v) for t, v in zip(target.items, value.items)]
             elif kind == "Assignment":
                 parts = body["comp"]["parts"]
                 if len(parts) != 1:
@@ -239,8 +235,7 @@ class Algorithms:
                     if part is None or not part.get("parts"):
                         targets.append(None)
                         continue
-                    if ctx.algorithm is not None and part["parts"][0]["ident"] not in {
-                            a.name for a in ctx.function.locals}:
+                    if _assigns_model_variable(part, ctx):
                         # a model's algorithm: the target is a model variable
                         # (Blocks.Sources.TimeTable's `(a, b, nextEventScaled, last) := ...`)
                         targets.append(self.algorithm_target(part, ctx, node))
@@ -516,6 +511,11 @@ def _reads_any(node, names=None) -> bool:
         return any(_reads_any(v, names) for v in node)
     return False
 
+def _assigns_model_variable(comp: dict, ctx) -> bool:
+    """Whether the target `comp` of an assignment in ctx is a variable of the model (in a
+    model's algorithm section, a name that is no local of its function)."""
+    return ctx.algorithm is not None and comp["parts"][0]["ident"] not in {
+        a.name for a in ctx.function.locals}
 
 
 def _scopes(type_name: str, function: str):
