@@ -404,8 +404,10 @@ end Tables;
 
 def test_external_object_is_refused_naming_the_component(tmp_path):
     """rumoca fails on some external objects (MLS 12.9.7) with a message about its own
-    internals, or, in MSL's Clutch, reports the model unbalanced (a parameter bound to a
-    function of the object); the exporter names the component and the rule."""
+    internals, or reports the model unbalanced where a parameter is bound to a function of
+    the object (`mu0 = value(table, 0)`, as the MSL's Clutch).  The exporter rewrites that
+    binding for rumoca in the copy of a library it gives it (object_parameters), not in the
+    user's own sources, which rumoca reads as they are: here it names the component."""
     message = source_error(tmp_path, "Tables.Uses", _EXTERNAL_OBJECT)
     assert ("Tables.mo:24: friction.table: rumoca 0.10.2 cannot compile Tables.Uses with this "
             "external object (Tables.Internal.Table extends ExternalObject, MLS 12.9.7)") in message
