@@ -48,9 +48,12 @@ CSV_LIB    := build/cosim/libcsvformat.so
 all: fmus loop
 
 venv: $(VENV)/.installed
+# pip compiles the packages' bytecode one file after another (half of its 52 s here); compileall
+# does the same on every core.
 $(VENV)/.installed: requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-compile -r requirements.txt
+	$(PY) -m compileall -q -j 0 "$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	touch $@
 

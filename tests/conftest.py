@@ -263,6 +263,21 @@ def study_file(tmp_path):
     return write
 
 
+# A test parametrized by the FMI interface ("CoSimulation", "ModelExchange") runs both cases on
+# one FMU, built once through the FMU cache: the cases go to one xdist group, so to one worker,
+# one after the other.  Given to two workers at once (xdist hands out neighbouring tests
+# together), the second waited on the cache's lock for the whole build of the first.
+@pytest.hookimpl(tryfirst=True)   # before xdist's own hook reads the groups
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        callspec = getattr(item, "callspec", None)
+        if callspec is None or "interface" not in callspec.params or item.get_closest_marker("xdist_group"):
+            continue
+        others = ",".join(f"{k}={i}" for k, i in sorted(callspec.indices.items()) if k != "interface")
+        # no "]" in the name: xdist takes what follows the last "@" as the group only after it
+        item.add_marker(pytest.mark.xdist_group(f"{item.module.__name__}.{item.originalname}:{others}"))
+
+
 # The check tier (`make check`: every test not marked slow) is what a developer runs after each
 # change, so it must stay short: a test outside the slow tier that takes longer than this is
 # named at the end of the run, to be marked slow or made cheaper.  A note, not a failure:

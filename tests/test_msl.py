@@ -18,8 +18,14 @@ from conformance import child, msl, tube
 from fmus import cache
 from fmus.errors import ModelError
 
-HAVE_MSL = os.path.isdir(os.path.join(msl.REPO, msl.REFERENCES))
-needs_msl = pytest.mark.skipif(not HAVE_MSL, reason=f"{msl.MSL} (beside the repository) is missing")
+# A test that needs the MSL and its reference results fails without them, never skips.
+needs_msl = pytest.mark.usefixtures("msl_material")
+
+
+@pytest.fixture
+def msl_material():
+    if not os.path.isdir(os.path.join(msl.REPO, msl.REFERENCES)):
+        pytest.fail(f"{msl.MSL} (beside the repository) is missing: the MSL and its reference results")
 
 
 # ---- the tube ---------------------------------------------------------------------------
@@ -462,10 +468,13 @@ def msl_fmu(tmp_path_factory):
 
 # Slow tier: each example is an MSL build (5-25 s cold, through the FMU cache after) and a run
 # (147 runs: about 2 min on two cores with the FMUs cached).
+# Both modes of an example run in one xdist group, so in one worker, one after the other: in two
+# at once, the second waited on the FMU cache's lock for the first one's build.
 @pytest.mark.slow
 @needs_msl
-@pytest.mark.parametrize("name,mode", [(n, m) for n, modes in PASSING for m in modes],
-                         ids=[f"{n.removeprefix('Modelica.')}-{m}" for n, modes in PASSING for m in modes])
+@pytest.mark.parametrize("name,mode", [
+    pytest.param(n, m, id=f"{n.removeprefix('Modelica.')}-{m}", marks=pytest.mark.xdist_group(f"msl-{n}"))
+    for n, modes in PASSING for m in modes])
 def test_an_example_known_to_pass_stays_inside_its_tube(name, mode, msl_fmu, tmp_path):
     example = next(e for e in msl.find_examples([name]) if e.name == name)
     fmu = msl_fmu(example)
