@@ -109,13 +109,52 @@ def test_linear_block_matches_its_closed_form(test_fmu, interface):
 @pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
 def test_linear_block_of_two_tearing_variables_matches_its_closed_form(test_fmu, interface):
     model_c = translate(TEST_MODELS, "ExporterTests.LinearPair").model_c
-    assert re.search(r'solve_linear\(m, "[^"]*", 2, ', model_c)   # two tearing variables
+    assert re.search(r'solve_linear\(m, \d+, "[^"]*", 2, ', model_c)   # two tearing variables
     result, log = simulate(test_fmu("LinearPair"), interface, output=["x", "y", "w"])
     assert result is not None, log
     t = result["time"]
     assert np.max(np.abs(result["x"] - (1 + t))) < 1e-14
     assert np.max(np.abs(result["y"] - (2 - t))) < 1e-14
     assert np.max(np.abs(result["w"] - 3)) < 1e-14
+
+
+# The work counters every fmi2DoStep logs (fmus/runtime/cosimulation.c), the linear blocks' part.
+LINEAR_WORK = re.compile(r"linear blocks: (\d+) solves, (\d+) factorizations")
+
+
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_a_matrix_that_changes_only_at_events_is_factored_once_per_value(test_fmu, interface):
+    """The loop's matrix takes three values, one between each pair of time events: x = 1/k
+    to rounding whichever factors the solve uses, and the integral s through the switches; in
+    Co-Simulation the counters show one LU factorisation per value of the matrix where there
+    are hundreds of solves (it was one per solve)."""
+    result, log = simulate(test_fmu("LinearSwitched"), interface, output=["x", "y", "k", "s"],
+                           debug_logging=True)
+    assert result is not None, log
+    t, k = result["time"], result["k"]
+    assert set(np.unique(k)) == {2.0, 4.0, 8.0}
+    assert np.max(np.abs(result["x"] - 1 / k)) < 4e-16
+    assert np.array_equal(result["x"], result["y"])
+    expected = np.minimum(t, 0.3) / 2 + np.clip(t - 0.3, 0, 0.4) / 4 + np.clip(t - 0.7, 0, None) / 8
+    assert np.max(np.abs(result["s"] - expected)) < 1e-9
+    if interface == "CoSimulation":
+        solves, factorizations = (int(n) for n in LINEAR_WORK.findall(log)[-1])
+        assert solves > 200 and factorizations == 3, (solves, factorizations)
+
+
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_a_matrix_that_changes_at_every_solve_is_factored_at_every_solve(test_fmu, interface):
+    """LinearPair's matrix moves with the time: a factorisation per solve but where the model
+    is evaluated again at the same time (402 solves, 401 factorisations over 2 s), and the
+    closed form (x = 1 + t, y = 2 - t) held as with a fresh factorisation each time."""
+    result, log = simulate(test_fmu("LinearPair"), interface, output=["x", "y"], debug_logging=True)
+    assert result is not None, log
+    t = result["time"]
+    assert np.max(np.abs(result["x"] - (1 + t))) < 1e-14
+    assert np.max(np.abs(result["y"] - (2 - t))) < 1e-14
+    if interface == "CoSimulation":
+        solves, factorizations = (int(n) for n in LINEAR_WORK.findall(log)[-1])
+        assert solves > 200 and factorizations >= 0.99 * solves, (solves, factorizations)
 
 
 @pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])

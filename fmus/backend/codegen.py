@@ -119,6 +119,7 @@ class CModel:
         self.model = model
         self.slots = slots
         self.arrays = arrays
+        self.linear_slots = {}        # a linear block's index -> its slot in solve_linear's cache
         self.used_functions: list = []
         self.c_sources: list = []   # the C files of the external functions it calls
         self._function_names = CNames()
@@ -747,7 +748,7 @@ class CModel:
         names = ", ".join(c_string(v) for v in block.tearing)
         guess = ", ".join(self.var(v) for v in block.tearing)
         if block.linear is not None:
-            solve = (f"solve_linear(m, {c_string(description)}, {n}, x, names, "
+            solve = (f"solve_linear(m, {self.linear_slots[block.index]}, {c_string(description)}, {n}, x, names, "
                      f"residual_{block.index}, jacobian_{block.index})")
         else:
             solve = (f"solve_nonlinear(m, {c_string(description)}, {n}, x, nominal, names, "
@@ -1000,10 +1001,12 @@ def print_model_c(c: CModel, guid: str, eval_steps: list, init_steps,
     checks = reduction.selection_checks if reduction is not None else ()
     plan = getattr(c, "initialisation", None)
     blocks = [b for b in leaves(eval_steps + (init_steps or [])) if isinstance(b, NonlinearBlock)]
+    linear = [b for b in blocks if b.linear is not None]
+    c.linear_slots = {b.index: k for k, b in enumerate(linear)}
     # What calls Modelica functions is printed first: the functions it used are collected on
     # the way (c.used_functions) and printed before it in the file.
     residuals = [c.residual_function(b) for b in blocks] + [
-        c.jacobian_function(b) for b in blocks if b.linear is not None]
+        c.jacobian_function(b) for b in linear]
     if directional[0] is not None:
         residuals.append(directional[0])
     evaluate = c.steps(eval_steps, checks=checks)
@@ -1028,7 +1031,7 @@ def print_model_c(c: CModel, guid: str, eval_steps: list, init_steps,
         + _initialize(guesses, init, start_checks, bool(assertions))
         + _model_function("fire_when_clauses", whens, "when-clauses", "MODEL_OK") + destroy
         + _model_definition(c, slots, guid, max_block, solver_vrs, zero_columns, autonomous,
-                            directional))
+                            directional, [len(b.tearing) for b in linear]))
 
 
 def _preamble(c: CModel, slots: list, reduction, plan) -> list:
@@ -1131,12 +1134,16 @@ def _initialize(guesses: list, init, start_checks: list, assertions: bool) -> li
 
 
 def _model_definition(c: CModel, slots: list, guid: str, max_block: int, solver_vrs: tuple,
-                      zero_columns: set, autonomous: bool, directional: tuple) -> list:
+                      zero_columns: set, autonomous: bool, directional: tuple,
+                      linear_sizes: list) -> list:
     """The tables of the model (value references of the states and derivatives, ranges, names
-    and kinds of the slots, when-conditions, messages, assertions) and the ModelDefinition
-    that hands them and the model's functions to the runtime (runtime/model.h)."""
+    and kinds of the slots, when-conditions, messages, assertions, the linear blocks' sizes by
+    slot) and the ModelDefinition that hands them and the model's functions to the runtime
+    (runtime/model.h)."""
     model = c.model
     defs = []
+    text, linear_ref = _c_array("size_t", "linear_block_sizes", [str(n) for n in linear_sizes])
+    defs.append(text)
     state_vrs = [str(c.slots[s].vr) for s in c.state_names]
     der_vrs = [str(c.slots[f"der({s})"].vr) for s in c.state_names]
     text, states_ref = _c_array("fmi2ValueReference", "state_vrs", state_vrs)
@@ -1200,6 +1207,7 @@ def _model_definition(c: CModel, slots: list, guid: str, max_block: int, solver_
             f"    .n_event_indicators = {model.n_relations}, "
             f".n_when_conditions = {len(model.when_conditions) + model.n_algorithm_conditions},",
             f"    .max_block_size = {max_block},",
+            f"    .n_linear_blocks = {len(linear_sizes)}, .linear_block_sizes = {linear_ref},",
             f"    .n_time_events = {model.n_time_events}, .n_samples = {model.n_samples}, "
             f".n_delays = {model.n_delays},",
             f"    .initial_conditions = {initial_ref}, .uses_terminal = {int(uses_terminal)},",

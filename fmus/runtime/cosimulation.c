@@ -55,8 +55,8 @@
  * is not finite or which block failed, and when).
  *
  * With logging on, every fmi2DoStep ends with a logInfo message of the work counters since the
- * instantiation: steps, rejected steps, model evaluations, Jacobians, LU factorisations of W and
- * state events. */
+ * instantiation: steps, rejected steps, model evaluations, Jacobians, LU factorisations of W,
+ * state events, and the linear blocks' solves and LU factorisations. */
 #include <float.h>
 #include <math.h>
 #include <stdio.h>
@@ -745,8 +745,10 @@ fmi2Status do_step(ModelInstance *m, double t_start, double t_end) {
     }
     m->time = t_end;
     log_info(m, "fmi2DoStep: at t = %.17g: %lu steps, %lu rejected, %lu evaluations, %lu "
-             "Jacobians, %lu factorizations, %lu events since the start", t_end, rt->count.steps,
+             "Jacobians, %lu factorizations, %lu events since the start; linear blocks: %lu "
+             "solves, %lu factorizations", t_end, rt->count.steps,
              rt->count.rejected, rt->count.evaluations, rt->count.jacobians,
-             rt->count.factorizations, rt->count.events);
+             rt->count.factorizations, rt->count.events, rt->count.linear_solves,
+             rt->count.linear_factorizations);
     return fmi2OK;
 }

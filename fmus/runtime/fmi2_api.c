@@ -279,6 +279,11 @@ static const char *inconsistency(void) {
     for (size_t k = 0; k < MODEL.n_states; k++)
         if (MODEL.state_vrs[k] >= MODEL.n_reals || MODEL.derivative_vrs[k] >= MODEL.n_reals)
             return "a state or derivative value reference >= n_reals";
+    if (MODEL.n_linear_blocks > 0 && !MODEL.linear_block_sizes)
+        return "n_linear_blocks > 0 without linear_block_sizes";
+    for (size_t k = 0; k < MODEL.n_linear_blocks; k++)
+        if (MODEL.linear_block_sizes[k] > MODEL.max_block_size)
+            return "a linear block larger than max_block_size";
     return NULL;
 }
 
@@ -296,17 +301,24 @@ static void allocate_blocks(ModelInstance *m) {
         if (MODEL.real_kinds[vr] == 'i') rt->n_inputs++;
     }
     const size_t nu = rt->n_inputs;
+    const size_t nl = MODEL.n_linear_blocks;
+    size_t linear_doubles = 0, linear_ints = 0;
+    for (size_t k = 0; k < nl; k++) {
+        linear_doubles += 2 * MODEL.linear_block_sizes[k] * MODEL.linear_block_sizes[k];
+        linear_ints += MODEL.linear_block_sizes[k];
+    }
 
     const size_t nt = MODEL.n_time_events, ns = MODEL.n_samples, nd = MODEL.n_delays;
     rt->persistent_size = (3 * nr + nz + nx * nx + nt + 3 * ns + 2 * nd +
                            2 * nd * DELAY_CAPACITY + 3 * nu) * sizeof(double) +
                           (3 * ni + 3 * nb + nz + 2 * nc + 2 * nt + 3 * nd) * sizeof(int);
-    size_t scratch_size = (nn * (nn + 6) + 14 * nx + nx * nx + 2 * nz + nr) * sizeof(double) +
-                          (nx + nn + nz + nt) * sizeof(int) +
+    size_t scratch_size = (nn * (nn + 6) + linear_doubles + 14 * nx + nx * nx + 2 * nz + nr) *
+                              sizeof(double) +
+                          (nx + nn + linear_ints + nz + nt) * sizeof(int) +
                           (rt->n_checked + rt->n_discrete_reals + nu) *
                               sizeof(fmi2ValueReference) +
-                          nx * sizeof(size_t) + nr + ni +
-                          MODEL.n_assertions;
+                          (nx + 2 * nl) * sizeof(size_t) + nr + ni +
+                          MODEL.n_assertions + nl;
     rt->persistent = cb->allocateMemory(1, rt->persistent_size);
     rt->scratch = cb->allocateMemory(1, scratch_size + 1);
     if (!rt->persistent || !rt->scratch) return;
@@ -345,6 +357,7 @@ static void allocate_blocks(ModelInstance *m) {
 
     p = rt->scratch;
     m->newton_work = carve(&p, nn * (nn + 6), sizeof(double));
+    rt->linear_cache = carve(&p, linear_doubles, sizeof(double));
     double **vectors[] = {&rt->x0, &rt->f0, &rt->x1, &rt->f1, &rt->xt,
                           &rt->ft, &rt->k1, &rt->k2, &rt->k3, &rt->k4, &rt->k5, &rt->k6,
                           &rt->dfdt};
@@ -353,6 +366,14 @@ static void allocate_blocks(ModelInstance *m) {
     rt->w = carve(&p, nx * nx, sizeof(double));
     rt->w_rhs = carve(&p, nx, sizeof(double));
     rt->dynamic = carve(&p, nx, sizeof(size_t));
+    rt->linear_offsets = carve(&p, nl, sizeof(size_t));
+    rt->linear_pivot_offsets = carve(&p, nl, sizeof(size_t));
+    for (size_t k = 0, doubles = 0, ints = 0; k < nl; k++) {
+        rt->linear_offsets[k] = doubles;
+        rt->linear_pivot_offsets[k] = ints;
+        doubles += 2 * MODEL.linear_block_sizes[k] * MODEL.linear_block_sizes[k];
+        ints += MODEL.linear_block_sizes[k];
+    }
     rt->n_dynamic = 0; /* the dynamic states first, then the quadratures */
     for (size_t j = 0; j < nx; j++)
         if (!MODEL.zero_jacobian_column || !MODEL.zero_jacobian_column[j])
@@ -366,6 +387,7 @@ static void allocate_blocks(ModelInstance *m) {
     rt->rel_saved = carve(&p, nz, sizeof(int));
     rt->time_value_saved = carve(&p, nt, sizeof(int));
     rt->newton_pivots = carve(&p, nn, sizeof(int));
+    rt->linear_pivots = carve(&p, linear_ints, sizeof(int));
     rt->checked = carve(&p, rt->n_checked, sizeof(fmi2ValueReference));
     rt->discrete_reals = carve(&p, rt->n_discrete_reals, sizeof(fmi2ValueReference));
     rt->input_vrs = carve(&p, nu, sizeof(fmi2ValueReference));
@@ -377,6 +399,8 @@ static void allocate_blocks(ModelInstance *m) {
     }
     rt->range_warned = carve(&p, nr + ni, 1);
     rt->assertion_warned = carve(&p, MODEL.n_assertions, 1);
+    rt->linear_factored = carve(&p, nl, 1);
+    memset(rt->linear_factored, 0, nl);
 }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,

@@ -58,6 +58,8 @@ typedef struct {
     size_t n_event_indicators;        /* one per relation outside noEvent (size of z and rel) */
     size_t n_when_conditions;         /* size of cond and pre_cond */
     size_t max_block_size;            /* largest algebraic block: size of the Newton workspace */
+    size_t n_linear_blocks;           /* the blocks solve_linear solves, each with a slot */
+    const size_t *linear_block_sizes; /* their unknowns, by slot (NULL: none) */
     /* Time events: relations of time with a discrete-time threshold (time_ge ...), samples
      * (sample_tick) and delays (delayed), numbered from 0 in each kind. */
     size_t n_time_events, n_samples, n_delays;
@@ -236,10 +238,13 @@ typedef int (*JacobianFunction)(ModelInstance *m, double *jacobian);
 /* A block whose residuals the exporter has proven affine in its unknowns, r(x) = A x + b: one
  * residual call at the guess x, A from the jacobian function, one LU solve, and a residual call
  * at the solution (which leaves the model's variables consistent).  No iteration, so no
- * tolerance: the solution is exact to rounding.  On a singular A (a zero pivot) or a residual
- * that is not finite it logs which block (description) and which unknowns (names) failed, at
- * which time, and returns MODEL_ERROR with x and the model's variables at the guess. */
-int solve_linear(ModelInstance *m, const char *description, size_t n, double *x,
+ * tolerance: the solution is exact to rounding.  The block's slot (0 .. n_linear_blocks - 1)
+ * keeps its last A and A's LU factors: an A equal to the last one to the bit (a network whose
+ * coefficients change only at events) is not factored again.  On a singular A (a zero pivot)
+ * or a residual that is not finite it logs which block (description) and which unknowns
+ * (names) failed, at which time, and returns MODEL_ERROR with x and the model's variables at
+ * the guess. */
+int solve_linear(ModelInstance *m, size_t slot, const char *description, size_t n, double *x,
                  const char *const *names, ResidualFunction residual, JacobianFunction jacobian);
 
 /* Index reduction (index_reduction.c).  check_state_selection: jacobian is n x (n +

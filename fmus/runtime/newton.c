@@ -173,11 +173,18 @@ failed:;
     return MODEL_ERROR;
 }
 
-int solve_linear(ModelInstance *m, const char *description, size_t n, double *x,
+int solve_linear(ModelInstance *m, size_t slot, const char *description, size_t n, double *x,
                  const char *const *names, ResidualFunction residual, JacobianFunction jacobian) {
     if (too_large(m, "linear", description, n)) return MODEL_ERROR;
+    RuntimeData *rt = RUNTIME(m);
+    if (slot >= MODEL.n_linear_blocks || MODEL.linear_block_sizes[slot] != n) {
+        model_log_error(m, "linear block %s: slot %zu of %zu linear blocks does not hold %zu "
+                        "unknowns", description, slot, MODEL.n_linear_blocks, n);
+        return MODEL_ERROR;
+    }
     double *a = m->newton_work, *f = a + n * n, *x_guess = f + n;
-    int *pivots = RUNTIME(m)->newton_pivots;
+    double *kept = rt->linear_cache + rt->linear_offsets[slot], *lu = kept + n * n;
+    int *pivots = rt->linear_pivots + rt->linear_pivot_offsets[slot];
     const char *reason;
 
     memcpy(x_guess, x, n * sizeof(double));
@@ -189,11 +196,19 @@ int solve_linear(ModelInstance *m, const char *description, size_t n, double *x,
         reason = "the Jacobian could not be evaluated";
         goto failed;
     }
-    if (lu_factor(a, n, pivots) != MODEL_OK) {
-        reason = "singular (or not finite) Jacobian";
-        goto failed;
+    rt->count.linear_solves++;
+    if (!rt->linear_factored[slot] || memcmp(a, kept, n * n * sizeof(double)) != 0) {
+        rt->count.linear_factorizations++;
+        rt->linear_factored[slot] = 0;
+        memcpy(kept, a, n * n * sizeof(double));
+        memcpy(lu, a, n * n * sizeof(double));
+        if (lu_factor(lu, n, pivots) != MODEL_OK) {
+            reason = "singular (or not finite) Jacobian";
+            goto failed;
+        }
+        rt->linear_factored[slot] = 1;
     }
-    lu_solve(a, n, pivots, f); /* the correction from the guess to the solution, negated */
+    lu_solve(lu, n, pivots, f); /* the correction from the guess to the solution, negated */
     for (size_t i = 0; i < n; i++) x[i] -= f[i];
     if (!isfinite(residual_norm(m, residual, x, f, n))) {
         reason = "the residual is not finite at the solution";

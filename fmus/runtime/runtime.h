@@ -117,6 +117,13 @@ typedef struct {
     int *rel_saved;              /* the relations before an event iteration */
     int *time_value_saved;       /* the time relations before an event iteration */
     int *newton_pivots;          /* row permutation of the Newton Jacobian (in newton_work) */
+    /* solve_linear's blocks, by slot: the last matrix A and its LU factors (2 n^2 doubles from
+     * linear_offsets[slot]), their pivots (n ints from linear_pivot_offsets[slot]), and
+     * whether they are there (linear_factored).  Derived data, not part of FMU states. */
+    double *linear_cache;
+    int *linear_pivots;
+    size_t *linear_offsets, *linear_pivot_offsets;
+    unsigned char *linear_factored;
     fmi2ValueReference *checked; /* Reals that must stay finite: states, derivatives, outputs */
     size_t n_checked;
     fmi2ValueReference *discrete_reals; /* the discrete Reals (kind 'x'), in ascending order:
@@ -136,6 +143,8 @@ typedef struct {
         unsigned long steps;          /* accepted integration steps */
         unsigned long rejected;       /* steps rejected by the error test or a model failure */
         unsigned long events;         /* state events located inside fmi2DoStep */
+        unsigned long linear_solves;  /* solve_linear calls, and how many of them factored */
+        unsigned long linear_factorizations; /* A, which an unchanged A does not */
     } count;
 
     /* While the integrator tries a step, model errors are expected (it retries with a smaller

@@ -136,6 +136,23 @@ determinant k: x = y = 1/k, and no solution from T on, where the FMU must stop w
 that names the loop's unknowns and the time.</p></html>"));
   end LinearSingular;
 
+  model LinearSwitched "A linear loop whose coefficient is constant between time events"
+    parameter Real T1(unit = "s") = 0.3 "Time of the first switch";
+    parameter Real T2(unit = "s") = 0.7 "Time of the second switch";
+    Real k(unit = "1") "Coefficient of the loop: 2 before T1, 4 from T1 to T2, 8 after";
+    Real x(unit = "1") "Equals 1/k";
+    Real y(unit = "1") "Equals x";
+    Real s(unit = "s", start = 0, fixed = true) "Integral of x";
+  equation
+    k = if time < T1 then 2 else if time < T2 then 4 else 8;
+    x = y;
+    (k + 1) * x - y = 1;
+    der(s) = x;
+    annotation(Documentation(info = "<html><p>The loop's matrix [1, -1; k + 1, -1] changes only
+at the two time events: x = y = 1/k, and s = min(t, T1)/2 + (min(t, T2) - T1)/4 + (t - T2)/8
+past each switch.</p></html>"));
+  end LinearSwitched;
+
   model LinearPair "A linear loop of two tearing variables whose coefficients change with time"
     Real c(unit = "1") "Coefficient 2 + time";
     Real x(unit = "1") "Equals 1 + time";
