@@ -89,8 +89,6 @@ def translate(path: str, model_name: str, libraries=()) -> Translation:
         step.index = k + 1
     for k, step in enumerate(_mixed_blocks(eval_steps + (init_steps or []))):
         step.index = k + 1
-    max_block = max([len(s.tearing) for s in leaves if isinstance(s, solve.NonlinearBlock)],
-                    default=0)
     guesses = [(n, v.start) for n, v in model.variables.items()
                if roles.kind[n] not in PARAMETERS and v.start is not None
                and not isinstance(v.start, ir.Const)
@@ -111,13 +109,15 @@ def translate(path: str, model_name: str, libraries=()) -> Translation:
     # output derivatives: the directional ones with the time's (codegen.directional_function)
     output_order = 1 if provides and c.no_time_derivative is None else 0
     # model.c first: the C sources of the external functions it calls are listed in the XML
-    model_c = codegen.print_model_c(
-        c, "{GUID}", eval_steps, init_steps, parameter_order, guesses, max_block,
-        tuple(slots[name].vr for name in settings.SOLVER_PARAMETERS),
-        set(roles.states) - set().union(*[dependencies[structure.derivative_name(s)]
-                                          for s in roles.states]), reduction,
+    model_c = codegen.print_model_c(c, "{GUID}", codegen.ModelCode(
+        eval_steps, init_steps, parameter_order, guesses,
+        solver_vrs=tuple(slots[name].vr for name in settings.SOLVER_PARAMETERS),
+        zero_columns=set(roles.states) - set().union(*[dependencies[structure.derivative_name(s)]
+                                                       for s in roles.states]),
+        reduction=reduction,
         autonomous=not any(_propagate(eval_steps, model, {"time"}, {}).get(
-            structure.derivative_name(s)) for s in roles.states), directional=directional)
+            structure.derivative_name(s)) for s in roles.states),
+        directional=directional))
     # external objects are no FMU variables
     exported = {name: slot for name, slot in slots.items() if slot.type != ir.OBJECT}
     xml_without_guid = model_description.render(model, roles, exported, identifier, "{GUID}",

@@ -987,51 +987,65 @@ def _c_array(ctype: str, name: str, values: list) -> tuple:
     return f"static const {ctype} {name}[{len(values)}] = {{\n    {body}\n}};\n", name
 
 
-def print_model_c(c: CModel, guid: str, eval_steps: list, init_steps,
-                  parameter_order: list, start_guesses: list, max_block: int,
-                  solver_vrs: tuple, zero_columns: set, reduction=None,
-                  autonomous: bool = False, directional: tuple = (None, None)) -> str:
-    """The whole model.c.  init_steps is None when initialisation is the ordinary evaluation;
-    zero_columns: the states no derivative depends on; solver_vrs: the value references of
-    solver.method, solver.step and solver.maxSteps; reduction: the index_reduction.Reduction
-    of a model of index > 1 (its checks are printed into the evaluation and initialisation);
-    autonomous: no derivative depends on the time but through the states; directional: (the C
-    of directional_function, or None and why there is none)."""
+@dataclass
+class ModelCode:
+    """What model.c is printed from besides the CModel: the steps of the evaluation and of the
+    initialisation (None where it is the ordinary evaluation), the calculated parameters in
+    the order they are computed, the start values given by expressions ((name, expression)),
+    the value references of solver.method, solver.step and solver.maxSteps, the states no
+    derivative depends on (zero_columns), the index_reduction.Reduction of a model of index > 1
+    (its checks are printed into the evaluation and initialisation), whether no derivative
+    depends on the time but through the states (autonomous), and the directional derivatives
+    (the C of CModel.directional_function, or None and why there is none)."""
+    eval_steps: list
+    init_steps: list | None
+    parameter_order: list
+    start_guesses: list
+    solver_vrs: tuple
+    zero_columns: set
+    reduction: object = None
+    autonomous: bool = False
+    directional: tuple = (None, None)
+
+
+def print_model_c(c: CModel, guid: str, code: ModelCode) -> str:
+    """The whole model.c."""
     slots = sorted(c.slots.values(), key=lambda s: (s.type, s.vr))
-    checks = reduction.selection_checks if reduction is not None else ()
+    checks = code.reduction.selection_checks if code.reduction is not None else ()
     plan = getattr(c, "initialisation", None)
-    blocks = [b for b in leaves(eval_steps + (init_steps or [])) if isinstance(b, NonlinearBlock)]
+    blocks = [b for b in leaves(code.eval_steps + (code.init_steps or []))
+              if isinstance(b, NonlinearBlock)]
     linear = [b for b in blocks if b.linear is not None]
     c.linear_slots = {b.index: k for k, b in enumerate(linear)}
     # What calls Modelica functions is printed first: the functions it used are collected on
     # the way (c.used_functions) and printed before it in the file.
     residuals = [c.residual_function(b) for b in blocks] + [
         c.jacobian_function(b) for b in linear]
-    if directional[0] is not None:
-        residuals.append(directional[0])
-    evaluate = c.steps(eval_steps, checks=checks)
+    if code.directional[0] is not None:
+        residuals.append(code.directional[0])
+    evaluate = c.steps(code.eval_steps, checks=checks)
     conditions = c.conditions()
-    init = (c.steps(init_steps, set_pre=getattr(c, "initial_discretes", ()), checks=checks)
-            + conditions if init_steps is not None else None)
+    init = (c.steps(code.init_steps, set_pre=getattr(c, "initial_discretes", ()), checks=checks)
+            + conditions if code.init_steps is not None else None)
     start_checks = c.start_checks(plan.start_checks) if plan is not None else []
     whens = c.when_clauses()
     assertions = c.assertions()
     params = [f"    replace_object(m, {c.slots[name].vr}, {c.expr(c.model.variables[name].binding)});  "
               f"/* {c_comment(name)} */" if c.model.variables[name].type == ir.OBJECT else
               f"    {c.var(name)} = {c.expr(c.model.variables[name].binding)};  "
-              f"/* {c_comment(name)} */" for name in parameter_order]
+              f"/* {c_comment(name)} */" for name in code.parameter_order]
     destroy = _destroy_object(c, slots)   # (marks the destructors used: before the functions)
-    guesses = [f"    {c.var(name)} = {c.expr(expr)};" for name, expr in start_guesses]
+    guesses = [f"    {c.var(name)} = {c.expr(expr)};" for name, expr in code.start_guesses]
     return "\n".join(
-        _preamble(c, slots, reduction, plan) + _modelica_functions(c) + residuals + assertions
-        + _set_start_values(c, slots, solver_vrs)
+        _preamble(c, slots, code.reduction, plan) + _modelica_functions(c) + residuals + assertions
+        + _set_start_values(c, slots, code.solver_vrs)
         + _model_function("calculate_parameters", params, "calculated parameters", "MODEL_OK")
         + _model_function("evaluate", evaluate + conditions, "evaluation",
                           "assertions(m, 0)" if assertions else "MODEL_OK")
         + _initialize(guesses, init, start_checks, bool(assertions))
         + _model_function("fire_when_clauses", whens, "when-clauses", "MODEL_OK") + destroy
-        + _model_definition(c, slots, guid, max_block, solver_vrs, zero_columns, autonomous,
-                            directional, [len(b.tearing) for b in linear]))
+        + _model_definition(c, slots, guid, code, [len(b.tearing) for b in blocks],
+                            [len(b.tearing) for b in linear]))
 
 
 def _preamble(c: CModel, slots: list, reduction, plan) -> list:
@@ -1133,14 +1147,14 @@ def _initialize(guesses: list, init, start_checks: list, assertions: bool) -> li
     return out + init + start_checks + [_subscript_check("    ", "initialization"), finish, "}", ""]
 
 
-def _model_definition(c: CModel, slots: list, guid: str, max_block: int, solver_vrs: tuple,
-                      zero_columns: set, autonomous: bool, directional: tuple,
+def _model_definition(c: CModel, slots: list, guid: str, code: ModelCode, block_sizes: list,
                       linear_sizes: list) -> list:
     """The tables of the model (value references of the states and derivatives, ranges, names
     and kinds of the slots, when-conditions, messages, assertions, the linear blocks' sizes by
     slot) and the ModelDefinition that hands them and the model's functions to the runtime
-    (runtime/model.h)."""
+    (runtime/model.h); block_sizes: the unknowns of every algebraic block."""
     model = c.model
+    solver_vrs, zero_columns, directional = code.solver_vrs, code.zero_columns, code.directional
     defs = []
     text, linear_ref = _c_array("size_t", "linear_block_sizes", [str(n) for n in linear_sizes])
     defs.append(text)
@@ -1203,10 +1217,10 @@ def _model_definition(c: CModel, slots: list, guid: str, max_block: int, solver_
             f".n_booleans = {counts[ir.BOOLEAN]},",
             f"    .n_states = {len(state_vrs)}, .state_vrs = {states_ref}, "
             f".derivative_vrs = {ders_ref}, .state_nominals = {nominals_ref},",
-            f"    .zero_jacobian_column = {zero_columns_ref}, .autonomous = {int(autonomous)},",
+            f"    .zero_jacobian_column = {zero_columns_ref}, .autonomous = {int(code.autonomous)},",
             f"    .n_event_indicators = {model.n_relations}, "
             f".n_when_conditions = {len(model.when_conditions) + model.n_algorithm_conditions},",
-            f"    .max_block_size = {max_block},",
+            f"    .max_block_size = {max(block_sizes, default=0)},",
             f"    .n_linear_blocks = {len(linear_sizes)}, .linear_block_sizes = {linear_ref},",
             f"    .n_time_events = {model.n_time_events}, .n_samples = {model.n_samples}, "
             f".n_delays = {model.n_delays},",
