@@ -704,6 +704,24 @@ def check_directional_derivatives(fmu, start, inputs, seconds):
     at, x = point_of(fmu, start, inputs, seconds)
     f = model_exchange_at(fmu, start, at, x, seconds)
     states = [u.variable.derivative.valueReference for u in d.derivatives]
+
+    def set_state(j, value):
+        current = list(f.getFloat64(states))
+        current[j] = value
+        f.setContinuousStates((ctypes.c_double * len(current))(*current), len(current))
+    found = against_central_differences(f, d, set_state)
+    f.terminate()
+    f.freeInstance()
+    return found
+
+
+def against_central_differences(f, d, set_state, states=None):
+    """check_directional_derivatives' comparison on the FMI 3.0 instance f of the FMU whose
+    model description is d, where it is; set_state(j, value) puts states[j] at value (states:
+    the value references of the states that are knowns, default all).  Returns (resolved,
+    kinks) as check_directional_derivatives."""
+    if states is None:
+        states = [u.variable.derivative.valueReference for u in d.derivatives]
     knowns = states + [v.valueReference for v in d.modelVariables
                        if v.causality == "input" and v.type == "Float64"]
     unknowns = [u.variable.valueReference for u in d.derivatives] + \
@@ -716,9 +734,7 @@ def check_directional_derivatives(fmu, start, inputs, seconds):
 
     def set_known(j, value):
         if j < len(states):
-            current = list(f.getFloat64(states))
-            current[j] = value
-            f.setContinuousStates((ctypes.c_double * len(current))(*current), len(current))
+            set_state(j, value)
         else:
             f.setFloat64([knowns[j]], [value])
 
@@ -752,8 +768,6 @@ def check_directional_derivatives(fmu, start, inputs, seconds):
                             for i in np.flatnonzero(~good)][:5]
         resolved += int(np.count_nonzero(~kink & (np.abs(central) > 1e3 * noise)))
         kinks += int(np.count_nonzero(kink & ~close(exact, central, noise)))
-    f.terminate()
-    f.freeInstance()
     return resolved, kinks
 
 
@@ -766,6 +780,49 @@ def test_directional_derivatives_match_central_differences(fmu):
     # the check has teeth: derivatives well above the noise (a gearbox without states has
     # two), kinks the exception
     assert resolved > 0 and kinks <= resolved // 10, (resolved, kinks)
+
+
+@pytest.mark.skipif(not PROJECT_FMUS3, reason="run `make fmus` first")
+@pytest.mark.parametrize("fmu", PROJECT_FMUS3, ids=project_ids(PROJECT_FMUS3))
+def test_directional_derivatives_in_initialization_mode_match_central_differences(fmu):
+    """In Initialization Mode, where the initialisation is the evaluation from the start
+    values (every project FMU: none has initial equations), d(derivatives, outputs)/d(the
+    states' start values, inputs) against central differences of the FMU's own numbers there
+    (each value set solves the initialisation again), as check_directional_derivatives.  The
+    knowns are what is independent there: the inputs and the states whose start is given
+    (initial exact or approx; a start computed from parameters is not a known)."""
+    stem = os.path.splitext(os.path.basename(fmu))[0]
+    d = read_model_description(fmu)
+    states = [u.variable.derivative.valueReference for u in d.derivatives
+              if u.variable.derivative.initial in ("exact", "approx")]
+    f = instance(fmu, FMU3Model)
+    for name, value in DIRECTIONAL_POINTS[stem][0].items():
+        f.setFloat64([f.vr[name]], [value])
+    f.enterInitializationMode(startTime=0.0)
+    resolved, kinks = against_central_differences(
+        f, d, lambda j, value: f.setFloat64([states[j]], [value]), states)
+    f.exitInitializationMode()
+    f.terminate()
+    f.freeInstance()
+    assert resolved > 0 and kinks <= resolved // 10, (resolved, kinks)
+
+
+def test_directional_derivatives_in_initialization_mode_of_initial_equations_are_refused(twins):
+    """Where the initialisation solves a problem of its own (FixedAlgebraic: x from the fixed
+    start of its alias y), the initial unknowns' derivatives are not the evaluation's: refused
+    with a message in Initialization Mode, given after it (d der(x) / d x = -1)."""
+    _, fmu = twins(os.path.join(MODELS, "InitialisationTests.mo"), "InitialisationTests.FixedAlgebraic")
+    d = read_model_description(fmu)
+    state = d.derivatives[0].variable.derivative.valueReference
+    derivative = d.derivatives[0].variable.valueReference
+    f = instance(fmu, FMU3Model)
+    f.enterInitializationMode(startTime=0.0)
+    assert failing(f.getDirectionalDerivative, [derivative], [state], [1.0]) == ERROR
+    assert "initial equations" in f.log.text() and "Initialization Mode" in f.log.text()
+    f.exitInitializationMode()
+    assert f.getDirectionalDerivative([derivative], [state], [1.0]) == [-1.0]
+    f.terminate()
+    f.freeInstance()
 
 
 # test models whose states and inputs reach the evaluation in other ways: Newton and linear

@@ -1225,7 +1225,8 @@ def _model_definition(c: CModel, slots: list, guid: str, code: ModelCode, block_
             f"    .n_time_events = {model.n_time_events}, .n_samples = {model.n_samples}, "
             f".n_delays = {model.n_delays},",
             f"    .initial_conditions = {initial_ref}, .uses_terminal = {int(uses_terminal)},",
-            f"    .uses_homotopy = {int(uses_homotopy)},",
+            f"    .initial_equations = {int(code.init_steps is not None)}, "
+            f".uses_homotopy = {int(uses_homotopy)},",
             f"    .n_terminate_messages = {len(model.terminate_messages)}, "
             f".terminate_messages = {messages_ref},",
             f"    .n_assertions = {len(model.assertions)}, .assertions = {assertions_ref},",

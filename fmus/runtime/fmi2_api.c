@@ -1243,8 +1243,11 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
 
 /* The derivatives of Reals the evaluation computes (outputs, derivatives, locals) in the
  * direction dvKnown of states and inputs, at the current point, from model.c's symbolic
- * derivatives (MODEL.directional).  After the initialisation only: the evaluation is what
- * they differentiate (during it the initialisation problem is solved instead). */
+ * derivatives (MODEL.directional): the evaluation is what they differentiate.  In
+ * Initialization Mode too where the initialisation is that evaluation from the start values
+ * (no initial equations): the initial unknowns are then the evaluation's unknowns, the states'
+ * start values and the inputs its knowns.  Where the initialisation solves a problem of its
+ * own, refused there with a message. */
 /* The seeds of model.c's directional function, all zero: one slot per Real and one more, the
  * time's (model.h: directional); NULL, with a message naming `function`, when out of memory. */
 static double *directional_seeds(ModelInstance *m, const char *function) {
@@ -1279,9 +1282,17 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
                                         size_t nKnown, const fmi2Real dvKnown[],
                                         fmi2Real dvUnknown[]) {
     CHECK("fmi2GetDirectionalDerivative",
-          STATE_EVENT_MODE | STATE_CONTINUOUS_TIME_MODE | STATE_STEP_COMPLETE |
-              STATE_STEP_FAILED | STATE_TERMINATED,
+          STATE_INITIALIZATION_MODE | STATE_EVENT_MODE | STATE_CONTINUOUS_TIME_MODE |
+              STATE_STEP_COMPLETE | STATE_STEP_FAILED | STATE_TERMINATED,
           ANY_TYPE);
+    if (m->fmi_state == STATE_INITIALIZATION_MODE && MODEL.initial_equations) {
+        log_message(m, fmi2Error, LOG_STATUS_ERROR,
+                    "fmi2GetDirectionalDerivative: not in Initialization Mode for this model: its "
+                    "initial unknowns come from an initialisation problem of its own (initial "
+                    "equations or fixed start values it solves for), whose derivatives the FMU "
+                    "does not provide; they are available after fmi2ExitInitializationMode");
+        return fmi2Error;
+    }
     if (!MODEL.directional) {
         log_message(m, fmi2Error, LOG_STATUS_ERROR,
                     "fmi2GetDirectionalDerivative: not supported (providesDirectionalDerivative "

@@ -67,6 +67,9 @@ typedef struct {
      * initialisation when it is true there); NULL: none does. */
     const unsigned char *initial_conditions;
     int uses_terminal;                /* terminal() is read: fmi2Terminate runs a last event */
+    int initial_equations;            /* the initialisation solves a problem of its own (initial
+                                       * equations, fixed start values it solves for); 0: it is
+                                       * the evaluation from the start values */
     int uses_homotopy;                /* homotopy() with a simplified expression: the
                                        * initialisation is solved with it first */
     size_t n_terminate_messages;      /* the messages of terminate(), by request_terminate's k */
