@@ -117,7 +117,10 @@ def translate(path: str, model_name: str, libraries=()) -> Translation:
         reduction=reduction,
         autonomous=not any(_propagate(eval_steps, model, {"time"}, {}).get(
             structure.derivative_name(s)) for s in roles.states),
-        directional=directional))
+        directional=directional,
+        calculated_starts={n for n, v in model.variables.items()
+                           if roles.kind[n] in (Role.STATE, Role.DISCRETE)
+                           and model_description.initial_of(v, roles.kind[n], model, roles) == "calculated"}))
     # external objects are no FMU variables
     exported = {name: slot for name, slot in slots.items() if slot.type != ir.OBJECT}
     xml_without_guid = model_description.render(model, roles, exported, identifier, "{GUID}",

@@ -1,5 +1,6 @@
 """The exporter against closed-form solutions, in Co-Simulation (every integrator) and in
 Model Exchange (fmpy's CVode), and against rumoca's own simulator."""
+import ctypes
 import math
 import os
 
@@ -138,6 +139,32 @@ def test_changed_parameter_changes_dependent_parameter_and_solution(test_fmu, in
                  output=["x", "twice_k"])
     assert np.all(r["twice_k"] == 1.0)
     assert abs(r["x"][-1] - 3.0 * math.exp(-0.5)) < 1e-5
+
+
+@pytest.mark.parametrize("interface", ["CS", "ME"])
+def test_a_start_value_computed_from_parameters_is_refused_and_its_parameter_is_set(test_fmu,
+                                                                                    interface):
+    """Decay's x(start = x0): its start is computed from a parameter (initial = "calculated"),
+    so the initialisation overwrites a value set for it; before, that set was accepted and
+    silently lost (x started at x0 = 3 whatever was set).  It is refused naming x, and the
+    parameter x0 sets it: x = x0 exp(-k t)."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Model, FMU2Slave
+    from test_runtime import Log
+    fmu = test_fmu("Decay")
+    d = read_model_description(fmu)
+    vr = {v.name: v.valueReference for v in d.modelVariables}
+    log = Log()
+    f = (FMU2Slave if interface == "CS" else FMU2Model)(
+        guid=d.guid, unzipDirectory=extract(fmu), modelIdentifier=d.coSimulation.modelIdentifier)
+    f.instantiate(callbacks=log.callbacks)
+    status = f.dll.fmi2SetReal(f.component, (ctypes.c_uint * 1)(vr["x"]), ctypes.c_size_t(1),
+                               (ctypes.c_double * 1)(5.0))
+    assert status == 3   # fmi2Error (fmpy's simulate_fmu refuses such a start value itself)
+    assert "cannot set x " in log.text() and 'initial = "calculated"' in log.text(), log.text()
+    f.freeInstance()
+    r = simulate(test_fmu("Decay"), interface, 1.0, start_values={"x0": 5.0}, output=["x"])
+    assert r["x"][0] == 5.0 and abs(r["x"][-1] - 5.0 * math.exp(-2.0)) < 1e-5   # as for k above
 
 
 @pytest.mark.parametrize("interface,solver", RUNS, ids=RUN_IDS)

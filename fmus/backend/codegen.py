@@ -995,8 +995,10 @@ class ModelCode:
     the value references of solver.method, solver.step and solver.maxSteps, the states no
     derivative depends on (zero_columns), the index_reduction.Reduction of a model of index > 1
     (its checks are printed into the evaluation and initialisation), whether no derivative
-    depends on the time but through the states (autonomous), and the directional derivatives
-    (the C of CModel.directional_function, or None and why there is none)."""
+    depends on the time but through the states (autonomous), the directional derivatives
+    (the C of CModel.directional_function, or None and why there is none), and the states and
+    discrete variables whose start value is computed from parameters (initial = "calculated":
+    the runtime refuses to set them)."""
     eval_steps: list
     init_steps: list | None
     parameter_order: list
@@ -1006,6 +1008,7 @@ class ModelCode:
     reduction: object = None
     autonomous: bool = False
     directional: tuple = (None, None)
+    calculated_starts: set = frozenset()
 
 
 def print_model_c(c: CModel, guid: str, code: ModelCode) -> str:
@@ -1190,6 +1193,8 @@ def _model_definition(c: CModel, slots: list, guid: str, code: ModelCode, block_
                                  [c_string(s.name) for s in of_type])
         defs.append(text)
         refs[t + "kinds"] = c_string("".join(s.kind for s in of_type))
+        calculated = "".join("1" if s.name in code.calculated_starts else "0" for s in of_type)
+        refs[t + "calculated"] = c_string(calculated) if "1" in calculated else "NULL"
     initial_conditions = (
         [int(_mentions_phase(cond, "initial") and k not in model.initialized_conditions)
          for k, cond in enumerate(model.when_conditions)]
@@ -1234,6 +1239,9 @@ def _model_definition(c: CModel, slots: list, guid: str, code: ModelCode, block_
             f".boolean_kinds = {refs[ir.BOOLEAN + 'kinds']},",
             f"    .real_names = {refs[ir.REAL]}, .integer_names = {refs[ir.INTEGER]}, "
             f".boolean_names = {refs[ir.BOOLEAN]},",
+            f"    .real_calculated = {refs[ir.REAL + 'calculated']}, "
+            f".integer_calculated = {refs[ir.INTEGER + 'calculated']}, "
+            f".boolean_calculated = {refs[ir.BOOLEAN + 'calculated']},",
             f"    .real_min = {range_refs[0]}, .real_max = {range_refs[1]},",
             f"    .integer_min = {range_refs[2]}, .integer_max = {range_refs[3]},",
             f"    .solver_method_vr = {solver_vrs[0]}, .solver_step_vr = {solver_vrs[1]}, "

@@ -607,10 +607,11 @@ static fmi2Status check_get(ModelInstance *m, const char *function, const fmi2Va
 /* FMI 2.0 tables: who may be set when.  Inputs always (the masks restrict them further);
  * tunable parameters except in continuous-time mode.  Before the end of the initialisation also
  * the variables that may have initial = "exact" or "approx" (their start values): states,
- * locals (guesses of iteration variables) and discrete locals (pre() at the start); model.h does
- * not say which of them are "calculated", so those are accepted too and overwritten by the
- * initialisation.  States change afterwards only through fmi2SetContinuousStates.  Outputs,
- * derivatives, calculated parameters and constants can never be set. */
+ * locals (guesses of iteration variables) and discrete locals (pre() at the start), but not a
+ * state or discrete local whose start is computed from parameters (MODEL.*_calculated: the
+ * initialisation would overwrite it; check_set refuses it with a message).  States change
+ * afterwards only through fmi2SetContinuousStates.  Outputs, derivatives, calculated
+ * parameters and constants can never be set. */
 static int settable(const ModelInstance *m, char kind) {
     switch (kind) {
     case 'i': return 1;
@@ -624,7 +625,7 @@ static int settable(const ModelInstance *m, char kind) {
 
 static fmi2Status check_set(ModelInstance *m, const char *function, const fmi2ValueReference vr[],
                             size_t nvr, const void *value, size_t n, const char *type,
-                            const char *kinds, const char *const *names) {
+                            const char *kinds, const char *const *names, const char *calculated) {
     if (nvr == 0) return fmi2OK;
     if (null_argument(m, function, "vr[]", vr) || null_argument(m, function, "value[]", value))
         return fmi2Error;
@@ -640,6 +641,14 @@ static fmi2Status check_set(ModelInstance *m, const char *function, const fmi2Va
                         "%s: cannot set %s (value reference %u, %s) in state %s", function,
                         names[vr[k]], shown_vr(m, kinds, vr[k]), kind_name(kinds[vr[k]]),
                         state_name(m->fmi_state));
+            return fmi2Error;
+        }
+        if (calculated && calculated[vr[k]] == '1') {
+            log_message(m, fmi2Error, LOG_STATUS_ERROR,
+                        "%s: cannot set %s (value reference %u, %s): its start value is computed "
+                        "from parameters (initial = \"calculated\"), and the initialisation "
+                        "would overwrite it; set those parameters instead", function,
+                        names[vr[k]], shown_vr(m, kinds, vr[k]), kind_name(kinds[vr[k]]));
             return fmi2Error;
         }
     }
@@ -818,7 +827,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
               STATE_CONTINUOUS_TIME_MODE | STATE_STEP_COMPLETE,
           ANY_TYPE);
     if (check_set(m, "fmi2SetReal", vr, nvr, value, MODEL.n_reals, "Real", MODEL.real_kinds,
-                  MODEL.real_names) != fmi2OK)
+                  MODEL.real_names, MODEL.real_calculated) != fmi2OK)
         return fmi2Error;
     const fmi2Status refused = check_real_values(m, vr, nvr, value);
     if (refused != fmi2OK) return refused;
@@ -844,7 +853,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
                           const fmi2Integer value[]) {
     CHECK("fmi2SetInteger", SETTER_STATES, ANY_TYPE);
     if (check_set(m, "fmi2SetInteger", vr, nvr, value, MODEL.n_integers, "Integer",
-                  MODEL.integer_kinds, MODEL.integer_names) != fmi2OK)
+                  MODEL.integer_kinds, MODEL.integer_names, MODEL.integer_calculated) != fmi2OK)
         return fmi2Error;
     const fmi2Status refused = check_integer_values(m, vr, nvr, value);
     if (refused != fmi2OK) return refused;
@@ -866,7 +875,7 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
                           const fmi2Boolean value[]) {
     CHECK("fmi2SetBoolean", SETTER_STATES, ANY_TYPE);
     if (check_set(m, "fmi2SetBoolean", vr, nvr, value, MODEL.n_booleans, "Boolean",
-                  MODEL.boolean_kinds, MODEL.boolean_names) != fmi2OK)
+                  MODEL.boolean_kinds, MODEL.boolean_names, MODEL.boolean_calculated) != fmi2OK)
         return fmi2Error;
     for (size_t k = 0; k < nvr; k++) {
         int v = value[k] ? 1 : 0;
@@ -880,7 +889,7 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          const fmi2String value[]) {
     CHECK("fmi2SetString", SETTER_STATES, ANY_TYPE);
-    return check_set(m, "fmi2SetString", vr, nvr, value, 0, "String", "", NULL);
+    return check_set(m, "fmi2SetString", vr, nvr, value, 0, "String", "", NULL, NULL);
 }
 
 /* ---- FMU states: a header with the scalars, then a copy of the persistent block ---- */
