@@ -118,9 +118,7 @@ def translate(path: str, model_name: str, libraries=()) -> Translation:
         autonomous=not any(_propagate(eval_steps, model, {"time"}, {}).get(
             structure.derivative_name(s)) for s in roles.states),
         directional=directional,
-        calculated_starts={n for n, v in model.variables.items()
-                           if roles.kind[n] in (Role.STATE, Role.DISCRETE)
-                           and model_description.initial_of(v, roles.kind[n], model, roles) == "calculated"}))
+        calculated_starts=_overwritten_starts(model, roles, eval_steps + (init_steps or []))))
     # external objects are no FMU variables
     exported = {name: slot for name, slot in slots.items() if slot.type != ir.OBJECT}
     xml_without_guid = model_description.render(model, roles, exported, identifier, "{GUID}",
@@ -138,6 +136,20 @@ def translate(path: str, model_name: str, libraries=()) -> Translation:
                                                   initial_dependencies)
     return Translation(model, identifier, model_c, xml, slots, reduction, xml_3, model_fmi3_c,
                        c.c_sources)
+
+
+def _overwritten_starts(model: ir.FlatModel, roles: structure.Roles, steps: list) -> set:
+    """The variables a value set before the end of the initialisation cannot change, since the
+    initialisation overwrites it (the runtime refuses to set them): the states and discrete
+    variables whose start is computed from parameters (initial = "calculated"), and the locals
+    the evaluation computes that are no iteration variable of a Newton block (whose start value
+    is the guess Newton starts from)."""
+    guesses = {v for b in solve.leaves(steps) if isinstance(b, solve.NonlinearBlock) and b.linear is None
+               for v in b.tearing}
+    return {n for n, v in model.variables.items()
+            if roles.kind[n] in (Role.STATE, Role.DISCRETE)
+            and model_description.initial_of(v, roles.kind[n], model, roles) == "calculated"
+            or roles.kind[n] == Role.UNKNOWN and n not in guesses}
 
 
 FMI_VERSIONS = (2, 3)

@@ -167,6 +167,34 @@ def test_a_start_value_computed_from_parameters_is_refused_and_its_parameter_is_
     assert r["x"][0] == 5.0 and abs(r["x"][-1] - 5.0 * math.exp(-2.0)) < 1e-5   # as for k above
 
 
+def test_a_local_the_evaluation_computes_is_refused_and_newtons_guess_is_set(test_fmu):
+    """NonlinearLoop: Newton is torn on p, whose start value is its guess, and computes q from
+    it: before the initialisation p may be set (Newton starts there and finds the loop's
+    unique root all the same, p = 1 at t = 0), q may not (the evaluation overwrote it)."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from test_runtime import Log
+    fmu = test_fmu("NonlinearLoop")
+    d = read_model_description(fmu)
+    vr = {v.name: v.valueReference for v in d.modelVariables}
+    log = Log()
+    f = FMU2Slave(guid=d.guid, unzipDirectory=extract(fmu),
+                  modelIdentifier=d.coSimulation.modelIdentifier)
+    f.instantiate(callbacks=log.callbacks)
+
+    def set_real(name, value):
+        return f.dll.fmi2SetReal(f.component, (ctypes.c_uint * 1)(vr[name]), ctypes.c_size_t(1),
+                                 (ctypes.c_double * 1)(value))
+    assert set_real("p", 0.5) == 0
+    assert set_real("q", 7.0) == 3 and "cannot set q " in log.text(), log.text()
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    assert f.getReal([vr["p"], vr["q"]]) == pytest.approx([1.0, 2.0], rel=1e-12)
+    f.terminate()
+    f.freeInstance()
+
+
 @pytest.mark.parametrize("interface,solver", RUNS, ids=RUN_IDS)
 def test_mass_spring_damper_from_connectors(test_fmu, interface, solver):
     r = simulate(test_fmu("MassSpringDamper"), interface, 10.0, solver=solver,

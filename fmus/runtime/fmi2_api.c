@@ -607,9 +607,10 @@ static fmi2Status check_get(ModelInstance *m, const char *function, const fmi2Va
 /* FMI 2.0 tables: who may be set when.  Inputs always (the masks restrict them further);
  * tunable parameters except in continuous-time mode.  Before the end of the initialisation also
  * the variables that may have initial = "exact" or "approx" (their start values): states,
- * locals (guesses of iteration variables) and discrete locals (pre() at the start), but not a
- * state or discrete local whose start is computed from parameters (MODEL.*_calculated: the
- * initialisation would overwrite it; check_set refuses it with a message).  States change
+ * locals (guesses of iteration variables) and discrete locals (pre() at the start), but not
+ * what the initialisation would overwrite (MODEL.*_calculated; check_set refuses it with a
+ * message): a state or discrete local whose start is computed from parameters, a local the
+ * evaluation computes that is no Newton block's iteration variable.  States change
  * afterwards only through fmi2SetContinuousStates.  Outputs, derivatives, calculated
  * parameters and constants can never be set. */
 static int settable(const ModelInstance *m, char kind) {
@@ -645,9 +646,10 @@ static fmi2Status check_set(ModelInstance *m, const char *function, const fmi2Va
         }
         if (calculated && calculated[vr[k]] == '1') {
             log_message(m, fmi2Error, LOG_STATUS_ERROR,
-                        "%s: cannot set %s (value reference %u, %s): its start value is computed "
-                        "from parameters (initial = \"calculated\"), and the initialisation "
-                        "would overwrite it; set those parameters instead", function,
+                        "%s: cannot set %s (value reference %u, %s): it is computed (initial = "
+                        "\"calculated\": from parameters, or by the equations), and the "
+                        "initialisation would overwrite it; set the parameters it depends on "
+                        "instead", function,
                         names[vr[k]], shown_vr(m, kinds, vr[k]), kind_name(kinds[vr[k]]));
             return fmi2Error;
         }

@@ -84,9 +84,10 @@ typedef struct {
      * 'k' constant. */
     const char *real_kinds, *integer_kinds, *boolean_kinds;
     const char *const *real_names, *const *integer_names, *const *boolean_names;
-    /* One char per value reference, '1' where a state's or discrete variable's start value is
-     * computed from parameters (initial = "calculated" in modelDescription.xml): the
-     * initialisation overwrites it, so fmi2Set* refuses it; NULL: none is. */
+    /* One char per value reference, '1' where the initialisation overwrites a value set
+     * before it, so that fmi2Set* refuses it: a state or discrete variable whose start value is
+     * computed from parameters (initial = "calculated" in modelDescription.xml), a local the
+     * evaluation computes that is no Newton block's iteration variable; NULL: none is. */
     const char *real_calculated, *integer_calculated, *boolean_calculated;
 
     /* The range of every Real and Integer (min and max in modelDescription.xml; -INFINITY and
