@@ -13,7 +13,7 @@ import zipfile
 
 import numpy as np
 import pytest
-from conftest import fmi3_twin
+from conftest import MODELS, fmi3_twin
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 from test_standards import compile_sources_strictly
@@ -498,6 +498,26 @@ def test_function_with_an_array_output_before_a_scalar_one(corpus_fmu, interface
 
 
 @pytest.mark.parametrize("interface", INTERFACES)
+def test_fill_zeros_and_ones_assigned_to_whole_vectors_in_a_function(corpus_fmu, interface):
+    """y := fill(x, n), z := zeros(n), o := ones(n) in a function (refused before: the array
+    built-ins were expanded in model equations only), then y[1] := y[1] + 1 and a loop that
+    sums them: y = (t + 1, t, t), s = 3 t + 4."""
+    r = simulate(corpus_fmu("FunctionOutputTests.Filled"), interface, 1.0, step=0.1,
+                 output=["y[1]", "y[2]", "y[3]", "s"])
+    t = r["time"]
+    assert np.array_equal(r["y[1]"], t + 1) and np.array_equal(r["y[2]"], t)
+    assert np.array_equal(r["y[3]"], t)
+    assert np.allclose(r["s"], 3 * t + 4, rtol=1e-15, atol=0)
+
+
+def test_a_fill_of_another_size_than_its_vector_is_refused():
+    from fmus.build import translate
+    from fmus.errors import ModelError
+    with pytest.raises(ModelError, match="misfilled.*shape \\[3\\].*shape \\[2\\]"):
+        translate(os.path.join(MODELS, "FunctionOutputTests.mo"), "FunctionOutputTests.Misfilled")
+
+
+@pytest.mark.parametrize("interface", INTERFACES)
 def test_outputs_left_out_and_outputs_in_an_algebraic_loop(corpus_fmu, interface):
     r = simulate(corpus_fmu("FunctionOutputTests.SkippedOutputs"), interface, 1.0, step=0.1,
                  output=["low", "high", "r1", "s", "s_low", "s_high"])
@@ -727,6 +747,7 @@ CORPUS = [
     "AlgorithmTests.Counter", "AlgorithmTests.CallOfTwoOutputs", "AlgorithmTests.WholeArray",
     "FunctionOutputTests.Polar", "FunctionOutputTests.ArrayOutput",
     "FunctionOutputTests.ArrayThenScalar", "FunctionOutputTests.SkippedOutputs",
+    "FunctionOutputTests.Filled",
     "ParameterTests.StringSelects", "ParameterTests.ConstantSubscript",
     "ParameterTests.EvaluatedSizes", "ParameterTests.Ranges",
     "SolverTests.PredatorPreySteadyState", "SolverTests.PredatorPrey", "SolverTests.SmallDecay",

@@ -189,9 +189,13 @@ class Algorithms:
                         result.append(ir.Statement("assign", ir.LocalElement(
                             name, (ir.Const(k, ir.INTEGER),)), self.expr(element, ctx)))
                     continue
-                value = self.expr(body["value"], ctx)
                 arrays_of = {a.name: a.ndims for a in ctx.function.inputs + ctx.function.outputs
                              + ctx.function.locals if a.ndims}
+                if (not subs and name in arrays_of and vkind == "BuiltinCall"
+                        and vbody["function"] in ("Fill", "Zeros", "Ones")):
+                    result += self.filled_vector(name, vbody, arrays_of, ctx, node)
+                    continue
+                value = self.expr(body["value"], ctx)
                 if not subs and name in arrays_of:
                     result.append(self.array_assignment(name, value, arrays_of, ctx, node))
                     continue
@@ -422,6 +426,29 @@ class Algorithms:
             count = ir.Call("max", (count, ir.Size(vector, 1)))
         return ir.Statement("for", index, (ir.Const(1, ir.INTEGER), ir.Const(1, ir.INTEGER), count),
                             body=[ir.Statement("assign", ir.LocalElement(name, (at,)), elementwise)])
+
+    def filled_vector(self, name: str, call: dict, arrays_of: dict, ctx, node) -> list:
+        """`y := fill(s, n)` (zeros(n), ones(n)) of a whole vector y in a function: the loop
+        `for i in 1:n loop y[i] := s`.  That n is y's size (MLS 10.6) rumoca has proven: it
+        refuses a fill of another size than its target in every specialisation of the
+        function."""
+        fname, args = call["function"], call["args"]
+        dims = args[1:] if fname == "Fill" else args
+        if arrays_of[name] != 1 or len(dims) != 1:
+            self.unsupported(f"{fname.lower()}() of more than one dimension assigned to {name} "
+                             "in a function (assign its elements in loops)", ctx, node)
+        filler = {"Zeros": ir.Const(0, ir.INTEGER), "Ones": ir.Const(1, ir.INTEGER)}.get(fname)
+        if filler is None:
+            filler = self.expr(args[0], ctx)
+            if _whole_arrays(filler, arrays_of):
+                self.unsupported(f"fill() of an array assigned to {name} in a function", ctx, node)
+        index = f"{name}.index"   # not a Modelica identifier: no clash with the function's names
+        if not any(a.name == index for a in ctx.function.locals):
+            ctx.function.locals.append(ir.FunctionArg(index, ir.INTEGER, 0))
+        return [ir.Statement("for", index, (ir.Const(1, ir.INTEGER), ir.Const(1, ir.INTEGER),
+                                            self.expr(dims[0], ctx)),
+                             body=[ir.Statement("assign", ir.LocalElement(name, (ir.Local(index),)),
+                                                filler)])]
 
     def when_statement(self, body, ctx, node) -> ir.Statement:
         """A when-statement of an algorithm section: ((conditions, statements), ...) for its

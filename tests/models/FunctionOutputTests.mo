@@ -112,5 +112,51 @@ rumoca after the function that calls it.</p></html>"));
 (Newton): s = t + 1/2.  (rumoca 0.10.2 fails on a tuple whose first element is left out,
 (, b) = f(x), and wants a slot for every output: (a, b, ) = f(x) for three.)</p></html>"));
   end SkippedOutputs;
+  function filled "fill, zeros and ones assigned to whole vectors in a function"
+    input Real x "The fill value";
+    input Integer n "The vectors' size";
+    output Real y[n] "x + 1 first, then x";
+    output Real s "The sum of y and of the zeros and ones: n x + 1 + n";
+  protected
+    Real z[n] "zeros(n)";
+    Real o[n] "ones(n)";
+  algorithm
+    y := fill(x, n);
+    y[1] := y[1] + 1;
+    z := zeros(n);
+    o := ones(n);
+    s := 0;
+    for i in 1:n loop
+      s := s + y[i] + z[i] + o[i];
+    end for;
+    annotation(Documentation(info = "<html><p>Each whole-vector assignment is a loop over its
+elements.</p></html>"));
+  end filled;
+
+  function misfilled "fill() of three elements assigned to a vector of two"
+    input Real x "The fill value";
+    input Integer n "The fill's size";
+    output Real y[2] "The sizes differ where n is not 2";
+  algorithm
+    y := fill(x, n);
+    annotation(Documentation(info = "<html><p>Called with n = 3: not a valid model.</p></html>"));
+  end misfilled;
+
+  model Filled "(y, s) = filled(t, 3): fill, zeros and ones in a function"
+    Real y[3] "(t + 1, t, t)";
+    Real s "3 t + 4";
+  equation
+    (y, s) = filled(time, 3);
+    annotation(Documentation(info = "<html><p>Closed forms.</p></html>"));
+  end Filled;
+
+  model Misfilled "A fill() whose size differs from the vector it is assigned to"
+    parameter Integer n = 3 "The fill's size";
+    Real y[2] "misfilled(t, n)";
+  equation
+    y = misfilled(time, n);
+    annotation(Documentation(info = "<html><p>Refused at translation (rumoca proves the sizes
+of every specialisation of the function).</p></html>"));
+  end Misfilled;
   annotation(Documentation(info = "<html><p>Test models of functions with several outputs.</p></html>"));
 end FunctionOutputTests;
