@@ -510,6 +510,17 @@ def test_fill_zeros_and_ones_assigned_to_whole_vectors_in_a_function(corpus_fmu,
     assert np.allclose(r["s"], 3 * t + 4, rtol=1e-15, atol=0)
 
 
+@pytest.mark.parametrize("interface", INTERFACES)
+def test_slices_of_a_vector_assigned_in_a_function(corpus_fmu, interface):
+    """y[1:2] := pair and y[3:4] := {-pair[1], -pair[2]} in a function (refused before: a range
+    outside a for-loop): y = (t, 2 t, -t, -2 t, 10), to the bit."""
+    r = simulate(corpus_fmu("FunctionOutputTests.Sliced"), interface, 1.0, step=0.1,
+                 output=[f"y[{k}]" for k in range(1, 6)])
+    t = r["time"]
+    for k, expected in enumerate([t, 2 * t, -t, -2 * t, np.full_like(t, 10)], start=1):
+        assert np.array_equal(r[f"y[{k}]"], expected), k
+
+
 def test_a_fill_of_another_size_than_its_vector_is_refused():
     from fmus.build import translate
     from fmus.errors import ModelError
@@ -747,7 +758,7 @@ CORPUS = [
     "AlgorithmTests.Counter", "AlgorithmTests.CallOfTwoOutputs", "AlgorithmTests.WholeArray",
     "FunctionOutputTests.Polar", "FunctionOutputTests.ArrayOutput",
     "FunctionOutputTests.ArrayThenScalar", "FunctionOutputTests.SkippedOutputs",
-    "FunctionOutputTests.Filled",
+    "FunctionOutputTests.Filled", "FunctionOutputTests.Sliced",
     "ParameterTests.StringSelects", "ParameterTests.ConstantSubscript",
     "ParameterTests.EvaluatedSizes", "ParameterTests.Ranges",
     "SolverTests.PredatorPreySteadyState", "SolverTests.PredatorPrey", "SolverTests.SmallDecay",

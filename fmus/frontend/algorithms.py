@@ -11,6 +11,7 @@ from .nodes import (
     _assigned_before_read,
     _zero,
     first_span,
+    fold,
     tag,
 )
 
@@ -182,6 +183,13 @@ class Algorithms:
                 if len(parts) != 1:
                     self.unsupported("assignment to a record field", ctx, node)
                 name = parts[0]["ident"]
+                arrays_of = {a.name: a.ndims for a in ctx.function.inputs + ctx.function.outputs
+                             + ctx.function.locals if a.ndims}
+                sliced = _range_subscript(parts[0]["subs"])
+                if sliced is not None and arrays_of.get(name) == 1:
+                    result += self.slice_assignment(name, sliced, body["value"], arrays_of, ctx,
+                                                    node)
+                    continue
                 subs = tuple(self.subscript(s, ctx) for s in parts[0]["subs"])
                 vkind, vbody = tag(body["value"])
                 if not subs and vkind == "Array":
@@ -189,8 +197,6 @@ class Algorithms:
                         result.append(ir.Statement("assign", ir.LocalElement(
                             name, (ir.Const(k, ir.INTEGER),)), self.expr(element, ctx)))
                     continue
-                arrays_of = {a.name: a.ndims for a in ctx.function.inputs + ctx.function.outputs
-                             + ctx.function.locals if a.ndims}
                 if (not subs and name in arrays_of and vkind == "BuiltinCall"
                         and vbody["function"] in ("Fill", "Zeros", "Ones")):
                     result += self.filled_vector(name, vbody, arrays_of, ctx, node)
@@ -389,12 +395,15 @@ class Algorithms:
                 call["comp"].get("component_ref", {}).get("span")))
         return statements
 
-    def array_assignment(self, name: str, value, arrays_of: dict, ctx, node) -> ir.Statement:
+    def array_assignment(self, name: str, value, arrays_of: dict, ctx, node, first=None,
+                         count=None) -> ir.Statement:
         """`y := e` of a whole vector y in a function: the loop `for i in 1:n loop y[i] :=
         e[i]`, e[i] being e with each vector in it subscripted (MLS 10.6: an element-wise
         expression; a product or quotient of two arrays is not one).  n is the largest of the
         sizes of y and of the vectors in e, so that where they differ a subscript is out of
-        range and the call fails, instead of a part of the longer one being dropped."""
+        range and the call fails, instead of a part of the longer one being dropped.  With
+        `first` and `count` (Integer expressions), the slice `y[first:first + count - 1] := e`
+        instead: y[first + i - 1] := e[i], n the largest of count and the vectors' sizes."""
         if arrays_of[name] != 1 or any(arrays_of.get(n.name, 1) != 1 for n in ir.walk(value)
                                        if isinstance(n, ir.Local)):
             self.unsupported(f"assignment of a whole array of more than one dimension to {name} "
@@ -421,11 +430,35 @@ class Algorithms:
                                  "in a function", ctx, node)
             return e
         elementwise = element(value)
-        count = ir.Size(name, 1)
+        n = ir.Size(name, 1) if count is None else count
         for vector in dict.fromkeys(vectors):
-            count = ir.Call("max", (count, ir.Size(vector, 1)))
-        return ir.Statement("for", index, (ir.Const(1, ir.INTEGER), ir.Const(1, ir.INTEGER), count),
-                            body=[ir.Statement("assign", ir.LocalElement(name, (at,)), elementwise)])
+            n = ir.Call("max", (n, ir.Size(vector, 1)))
+        target = at if first is None else ir.Op("-", (ir.Op("+", (first, at)), ir.Const(1, ir.INTEGER)))
+        return ir.Statement("for", index, (ir.Const(1, ir.INTEGER), ir.Const(1, ir.INTEGER), n),
+                            body=[ir.Statement("assign", ir.LocalElement(name, (target,)), elementwise)])
+
+    def slice_assignment(self, name: str, bounds: dict, value_node, arrays_of: dict, ctx,
+                         node) -> list:
+        """The statements of `y[a:b] := e` for a vector y in a function (`state[1:2] := aux` in
+        the MSL's random number generators), a to b by step 1: array_assignment on the slice,
+        or for an array constructor {e1, ..., en} its elements one by one (a and b known)."""
+        if bounds.get("step") is not None:
+            self.unsupported(f"a slice of {name} with a step, assigned in a function (assign its "
+                             "elements in a loop)", ctx, node)
+        first, last = self.expr(bounds["start"], ctx), self.expr(bounds["end"], ctx)
+        count = ir.Op("+", (ir.Op("-", (last, first)), ir.Const(1, ir.INTEGER)))
+        kind, body = tag(value_node)
+        if kind == "Array":   # {e1, ..., en}: the slice's n elements, its bounds known
+            elements = [self.expr(e, ctx) for e in body["elements"]]
+            size = fold(count)
+            if not isinstance(size, ir.Const) or size.value != len(elements):
+                self.unsupported(f"{len(elements)} elements assigned to a slice of {name} whose "
+                                 "size is not that number at translation", ctx, node)
+            return [ir.Statement("assign", ir.LocalElement(
+                name, (fold(ir.Op("+", (first, ir.Const(k, ir.INTEGER)))),)), e)
+                for k, e in enumerate(elements)]
+        return [self.array_assignment(name, self.expr(value_node, ctx), arrays_of, ctx, node,
+                                      first, count)]
 
     def filled_vector(self, name: str, call: dict, arrays_of: dict, ctx, node) -> list:
         """`y := fill(s, n)` (zeros(n), ones(n)) of a whole vector y in a function: the loop
@@ -515,6 +548,18 @@ def _size_of_inputs(e, inputs: list) -> bool:
 # What a size expression may call besides + - * / (Filter.base.Bessel: cr[mod(order, 2)],
 # c0[integer(order/2)]).
 _INTEGER_ARITHMETIC = {"mod", "div", "rem", "integer", "min", "max", "abs", "floor", "ceil"}
+
+
+def _range_subscript(subs: list):
+    """The range of a target's only subscript `y[a:b]` (rumoca's Range node: start, step,
+    end), or None."""
+    if len(subs) != 1:
+        return None
+    kind, body = tag(subs[0])
+    if kind != "Expr":
+        return None
+    inner, bounds = tag(body["expr"])
+    return bounds if inner == "Range" else None
 
 
 def _whole_arrays(e, arrays_of: dict) -> list:

@@ -142,6 +142,28 @@ elements.</p></html>"));
     annotation(Documentation(info = "<html><p>Called with n = 3: not a valid model.</p></html>"));
   end misfilled;
 
+  function sliced "Slices of a vector assigned in a function"
+    input Real x "A number";
+    input Integer n(min = 4) "The vector's size";
+    output Real y[n] "(x, 2 x, -x, -2 x, 10, 10, ...)";
+  protected
+    Real pair[2] "(x, 2 x)";
+  algorithm
+    y := fill(10, n);
+    pair := {x, 2 * x};
+    y[1:2] := pair;
+    y[3:4] := {-pair[1], -pair[2]};
+    annotation(Documentation(info = "<html><p>A slice from a whole vector and from an array
+constructor.</p></html>"));
+  end sliced;
+
+  model Sliced "y = sliced(t, 5): slices assigned in a function"
+    Real y[5] "(t, 2 t, -t, -2 t, 10)";
+  equation
+    y = sliced(time, 5);
+    annotation(Documentation(info = "<html><p>Closed forms.</p></html>"));
+  end Sliced;
+
   model Filled "(y, s) = filled(t, 3): fill, zeros and ones in a function"
     Real y[3] "(t + 1, t, t)";
     Real s "3 t + 4";
