@@ -433,7 +433,11 @@ class Algorithms:
         n = ir.Size(name, 1) if count is None else count
         for vector in dict.fromkeys(vectors):
             n = ir.Call("max", (n, ir.Size(vector, 1)))
-        target = at if first is None else ir.Op("-", (ir.Op("+", (first, at)), ir.Const(1, ir.INTEGER)))
+        # in a slice, an element past its end is the subscript 0, out of range: a vector longer
+        # than the slice fails the call instead of writing past the slice
+        target = at if first is None else ir.If(
+            ((ir.Relation("<=", at, count), ir.Op("-", (ir.Op("+", (first, at)), ir.Const(1, ir.INTEGER)))),),
+            ir.Const(0, ir.INTEGER))
         return ir.Statement("for", index, (ir.Const(1, ir.INTEGER), ir.Const(1, ir.INTEGER), n),
                             body=[ir.Statement("assign", ir.LocalElement(name, (target,)), elementwise)])
 
