@@ -114,9 +114,10 @@ def test_a_failing_case_is_recorded_with_its_message_and_the_study_goes_on(tmp_p
 def test_ctrl_c_keeps_what_finished_and_resume_completes_the_table(tmp_path):
     path = write_study(str(tmp_path), 'systems = ["at", "cvt"]\n[factors]\n'
                                       '"vehicle.chassis.m" = { start = 2400.0, stop = 3400.0, num = 12 }\n',
-                       duration=600.0)   # 24 cases of 600 s (0.3-1 s each): the study outlasts
-    # a client the machine's load starves (with 24 cases of 20 s, ms each, all could end before
-    # Ctrl-C)
+                       duration=1800.0)   # 24 cases of 1800 s (0.5-1.5 s each): the study
+    # outlasts a client the machine's load starves.  With 600 s a case took 0.2 s on a quiet
+    # machine, the third row came 4 s before the last, and under the full test run's load the
+    # study twice ended before Ctrl-C landed (exit status 0)
     out = str(tmp_path / "results")
     table = os.path.join(out, "study", "cases.csv")
     # a new session, as a terminal's foreground job: Ctrl-C reaches the whole process group;
@@ -157,6 +158,31 @@ def test_ctrl_c_keeps_what_finished_and_resume_completes_the_table(tmp_path):
         f.write('"controller.kp" = [20.0]\n')
     refused = run_sweep(path, "--out", out, "--resume", "--quiet")
     assert refused.returncode == 2 and "are not those of this study" in refused.stderr
+
+
+@pytest.mark.slow
+def test_ctrl_c_while_the_report_is_written_says_so_and_keeps_the_table(tmp_path, monkeypatch,
+                                                                        capsys):
+    """A Ctrl-C after the last case, while the report is written (matplotlib: seconds): exit
+    status 130 and a message that every case is in the table and --resume writes the report,
+    no traceback (before: KeyboardInterrupt's traceback, killed by SIGINT)."""
+    from cosim.sweep import __main__ as sweep_main
+    from cosim.sweep import report
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(report, "write_report", interrupted)
+    path = write_study(str(tmp_path), 'systems = ["at"]\n[factors]\n'
+                                      '"vehicle.chassis.m" = [2400.0, 3400.0]\n')
+    out = str(tmp_path / "results")
+    try:
+        status = sweep_main.main([path, "--out", out, "--workers", "1", "--quiet"])
+    except KeyboardInterrupt:
+        pytest.fail("the KeyboardInterrupt escaped from the command line's main()")
+    assert status == 130
+    said = capsys.readouterr().err
+    assert "interrupted while writing the report: all 2 cases are in" in said and "--resume" in said
+    assert len(read_table(os.path.join(out, "study", "cases.csv"))) == 2
 
 
 def test_a_case_that_breaks_a_physical_law_is_implausible_with_its_figures(tmp_path):

@@ -92,12 +92,18 @@ def main(argv=None, prog="python -m cosim.sweep") -> int:
         print(f"{why}: {outcome.ok + outcome.failed + outcome.skipped} of {outcome.total} cases in "
               f"{outcome.table}; --resume runs the {outcome.not_run} others", file=sys.stderr)
         return 130 if outcome.interrupted else 3
-    from .report import ReportError, write_report  # matplotlib: only for the report
     try:
-        written = write_report(study, outcome.rows, os.path.dirname(outcome.table))
-    except (ReportError, ResultsError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        from .report import ReportError, write_report  # matplotlib: only for the report
+        try:
+            written = write_report(study, outcome.rows, os.path.dirname(outcome.table))
+        except (ReportError, ResultsError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+    except KeyboardInterrupt:
+        print(f"interrupted while writing the report: all {outcome.total} cases are in "
+              f"{outcome.table}; run the study again with --resume to write the report",
+              file=sys.stderr)
+        return 130
     failed = sum(r["status"] != "ok" for r in outcome.rows)
     implausible = sum(r["status"] == "implausible" for r in outcome.rows)
     print(f"{study.name}: {len(outcome.rows)} cases in {outcome.table}"
