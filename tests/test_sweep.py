@@ -114,19 +114,22 @@ def test_a_failing_case_is_recorded_with_its_message_and_the_study_goes_on(tmp_p
 def test_ctrl_c_keeps_what_finished_and_resume_completes_the_table(tmp_path):
     path = write_study(str(tmp_path), 'systems = ["at", "cvt"]\n[factors]\n'
                                       '"vehicle.chassis.m" = { start = 2400.0, stop = 3400.0, num = 12 }\n',
-                       duration=1800.0)   # 24 cases of 1800 s (0.5-1.5 s each): the study
-    # outlasts a client the machine's load starves.  With 600 s a case took 0.2 s on a quiet
-    # machine, the third row came 4 s before the last, and under the full test run's load the
-    # study twice ended before Ctrl-C landed (exit status 0)
+                       duration=600.0)   # 24 cases of 600 s (0.2-1 s each): the study outlasts
+    # a client the machine's load starves (with 24 cases of 20 s, ms each, all could end before
+    # Ctrl-C)
     out = str(tmp_path / "results")
     table = os.path.join(out, "study", "cases.csv")
-    # a new session, as a terminal's foreground job: Ctrl-C reaches the whole process group;
-    # one case a task, so that rows come one by one (the automatic batch can make the whole
-    # study two tasks, which then end together before Ctrl-C lands)
+    # a new session, as a terminal's foreground job: Ctrl-C reaches the whole process group,
+    # and SIGINT is at its default as a shell sets it for a job (a process started with it
+    # ignored keeps ignoring it, as a background job should: this test's process had it
+    # ignored in a full test run, and the study ran to its end, exit status 0); one case a
+    # task, so that rows come one by one (the automatic batch can make the whole study two
+    # tasks, which then end together before Ctrl-C lands)
     process = subprocess.Popen(sweep_command(path, "--out", out, "--workers", "2", "--quiet",
                                              "--batch", "1"), cwd=ROOT,
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               start_new_session=True)
+                               start_new_session=True,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 120
         while data_rows(table) < 3 and time.monotonic() < deadline and process.poll() is None:
