@@ -121,8 +121,9 @@ def test_ctrl_c_keeps_what_finished_and_resume_completes_the_table(tmp_path):
     table = os.path.join(out, "study", "cases.csv")
     # a new session, as a terminal's foreground job: Ctrl-C reaches the whole process group,
     # and SIGINT is at its default as a shell sets it for a job (a process started with it
-    # ignored keeps ignoring it, as a background job should: this test's process had it
-    # ignored in a full test run, and the study ran to its end, exit status 0); one case a
+    # ignored keeps ignoring it, as a background job should; a test run started as a
+    # background job of a shell without job control, `(make test &)`, ignores SIGINT in every
+    # process, and the study ran to its end, exit status 0); one case a
     # task, so that rows come one by one (the automatic batch can make the whole study two
     # tasks, which then end together before Ctrl-C lands)
     process = subprocess.Popen(sweep_command(path, "--out", out, "--workers", "2", "--quiet",
