@@ -118,7 +118,7 @@ def translate(path: str, model_name: str, libraries=()) -> Translation:
         autonomous=not any(_propagate(eval_steps, model, {"time"}, {}).get(
             structure.derivative_name(s)) for s in roles.states),
         directional=directional,
-        calculated_starts=_overwritten_starts(model, roles, eval_steps + (init_steps or []))))
+        overwritten_starts=_overwritten_starts(model, roles, eval_steps + (init_steps or []))))
     # external objects are no FMU variables
     exported = {name: slot for name, slot in slots.items() if slot.type != ir.OBJECT}
     xml_without_guid = model_description.render(model, roles, exported, identifier, "{GUID}",

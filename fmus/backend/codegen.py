@@ -996,8 +996,8 @@ class ModelCode:
     derivative depends on (zero_columns), the index_reduction.Reduction of a model of index > 1
     (its checks are printed into the evaluation and initialisation), whether no derivative
     depends on the time but through the states (autonomous), the directional derivatives
-    (the C of CModel.directional_function, or None and why there is none), and the states and
-    discrete variables whose start value is computed from parameters (initial = "calculated":
+    (the C of CModel.directional_function, or None and why there is none), and the variables a
+    value set before the end of the initialisation cannot change (build._overwritten_starts:
     the runtime refuses to set them)."""
     eval_steps: list
     init_steps: list | None
@@ -1008,7 +1008,7 @@ class ModelCode:
     reduction: object = None
     autonomous: bool = False
     directional: tuple = (None, None)
-    calculated_starts: set = frozenset()
+    overwritten_starts: set = frozenset()
 
 
 def print_model_c(c: CModel, guid: str, code: ModelCode) -> str:
@@ -1193,7 +1193,7 @@ def _model_definition(c: CModel, slots: list, guid: str, code: ModelCode, block_
                                  [c_string(s.name) for s in of_type])
         defs.append(text)
         refs[t + "kinds"] = c_string("".join(s.kind for s in of_type))
-        calculated = "".join("1" if s.name in code.calculated_starts else "0" for s in of_type)
+        calculated = "".join("1" if s.name in code.overwritten_starts else "0" for s in of_type)
         refs[t + "calculated"] = c_string(calculated) if "1" in calculated else "NULL"
     initial_conditions = (
         [int(_mentions_phase(cond, "initial") and k not in model.initialized_conditions)

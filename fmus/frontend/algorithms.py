@@ -408,8 +408,7 @@ class Algorithms:
                                        if isinstance(n, ir.Local)):
             self.unsupported(f"assignment of a whole array of more than one dimension to {name} "
                              "in a function (assign its elements in loops)", ctx, node)
-        index = f"{name}.index"   # not a Modelica identifier: no clash with the function's names
-        ctx.function.locals.append(ir.FunctionArg(index, ir.INTEGER, 0))
+        index = _loop_index(name, ctx)
         at = ir.Local(index)
         vectors = []
 
@@ -479,9 +478,7 @@ class Algorithms:
             filler = self.expr(args[0], ctx)
             if _whole_arrays(filler, arrays_of):
                 self.unsupported(f"fill() of an array assigned to {name} in a function", ctx, node)
-        index = f"{name}.index"   # not a Modelica identifier: no clash with the function's names
-        if not any(a.name == index for a in ctx.function.locals):
-            ctx.function.locals.append(ir.FunctionArg(index, ir.INTEGER, 0))
+        index = _loop_index(name, ctx)
         return [ir.Statement("for", index, (ir.Const(1, ir.INTEGER), ir.Const(1, ir.INTEGER),
                                             self.expr(dims[0], ctx)),
                              body=[ir.Statement("assign", ir.LocalElement(name, (ir.Local(index),)),
@@ -552,6 +549,15 @@ def _size_of_inputs(e, inputs: list) -> bool:
 # What a size expression may call besides + - * / (Filter.base.Bessel: cr[mod(order, 2)],
 # c0[integer(order/2)]).
 _INTEGER_ARITHMETIC = {"mod", "div", "rem", "integer", "min", "max", "abs", "floor", "ceil"}
+
+
+def _loop_index(name: str, ctx) -> str:
+    """The local loop index of the loops that assign the vector `name` element by element in
+    the function being translated, declared once."""
+    index = f"{name}.index"   # not a Modelica identifier: no clash with the function's names
+    if not any(a.name == index for a in ctx.function.locals):
+        ctx.function.locals.append(ir.FunctionArg(index, ir.INTEGER, 0))
+    return index
 
 
 def _range_subscript(subs: list):
