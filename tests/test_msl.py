@@ -350,6 +350,58 @@ def test_newton_finds_a_limiters_narrow_linear_region(corpus_fmu, interface):
     np.testing.assert_allclose(r["v_out"], expected, rtol=0, atol=1e-10)
 
 
+def relaxation_oscillator(t, v0=-10.0, limit=15.0, threshold=7.5 - 15 / 15000, tau=0.01):
+    """MslNeedsTests.RelaxationOscillator's capacitor voltage and its switching times: from v0
+    towards the upper limit, then between the thresholds, each half period an exponential
+    towards the other limit (time constant tau)."""
+    first = tau * np.log((limit - v0) / (limit - threshold))
+    half = tau * np.log((limit + threshold) / (limit - threshold))
+    n = np.floor((t - first) / half)
+    s = t - first - n * half
+    towards = np.where(n % 2 == 0, -limit, limit)
+    v = np.where(t < first, limit - (limit - v0) * np.exp(-t / tau),
+                 towards - (towards + np.where(n % 2 == 0, -threshold, threshold)) * np.exp(-s / tau))
+    return v, first + half * np.arange(int((t[-1] - first) // half) + 1)
+
+
+def test_a_schmitt_trigger_switches_where_its_branch_ends(corpus_fmu):
+    """Electrical.Analog's Schmitt triggers and multivibrator (IdealizedOpAmpLimited with
+    positive feedback): where the capacitor reaches the threshold, the output's branch of the
+    loop ends, and Newton from it cycles between the limiter's pieces; the block is then solved
+    on each piece of its relations (noEvent) and the solution that solves the loop taken, and
+    the integrator's Jacobian is renewed after the jump.  Before, the FMU failed at the first
+    switch; with the pieces but without the check of the other side of a kink, Newton accepted
+    points on it that solve nothing and the switches came late; with a Jacobian of the piece
+    before, the integrator stopped at the first switch.  Every switch shows in the output
+    interval that holds its closed-form time; v_c is within 2 mV of its closed form, the switch
+    being found within the integrator's step (no event: noEvent) at its 2250 V/s slope."""
+    from fmpy import simulate_fmu
+    r = simulate_fmu(corpus_fmu("MslNeedsTests.RelaxationOscillator"), fmi_type="CoSimulation",
+                     stop_time=0.2, output_interval=1e-4, relative_tolerance=1e-6,
+                     output=["v_c", "v_out"])
+    expected, switches = relaxation_oscillator(r["time"])
+    flips = r["time"][1:][np.diff(np.sign(r["v_out"])) != 0]
+    assert len(flips) == len(switches) == 18
+    assert np.all((flips - switches >= 0) & (flips - switches < 1e-4 + 1e-12))
+    np.testing.assert_allclose(r["v_c"], expected, rtol=0, atol=2e-3)
+    assert set(np.abs(r["v_out"])) == {15.0}
+
+
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_a_loop_that_no_piece_of_its_relations_solves_fails_naming_it(corpus_fmu, interface):
+    """Where Newton fails and no piece of the block's relations holds a solution either, the
+    FMU fails with the block, its equation's place and its unknown, and says the pieces were
+    tried: no piece's root counts unless the loop with its relations free solves it.  Before,
+    Newton accepted x on the jump as the residual's rounding floor (a forward difference across
+    it makes the Jacobian huge and the correction tiny), with the residual at 1 and no word; the
+    backward difference there gives the correction of the other side, and no acceptance."""
+    log = log_of_a_failing_run(corpus_fmu("MslNeedsTests.NoPieceSolves"), interface, "x")
+    line = _line_of("0 = noEvent(if x > 0")
+    assert any(re.search(rf"nonlinear block 1 \(\S*MslNeedsTests\.mo:{line}\) failed at t = 0: "
+                         r".*; nor on any piece of its relations without an event; unknowns: x = ",
+                         message) for message in log), log
+
+
 @pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
 def test_a_boolean_in_an_algebraic_loop_is_iterated_to_its_fixed_point(corpus_fmu, interface):
     """The ideal diode of Electrical.Analog (IdealDiodes, Rectifier, the switches with arc):

@@ -120,6 +120,10 @@ class CModel:
         self.slots = slots
         self.arrays = arrays
         self.linear_slots = {}        # a linear block's index -> its slot in solve_linear's cache
+        # a nonlinear block's index -> (first, count) of its relations without an event, which
+        # solve_nonlinear can hold (model.h: block_relation); counted while its residual prints
+        self.block_relations = {}
+        self._held = None             # the residual being printed: its relations so far
         self.used_functions: list = []
         self.c_sources: list = []   # the C files of the external functions it calls
         self._function_names = CNames()
@@ -245,6 +249,11 @@ class CModel:
             if e.event is not None:
                 return f"rel_{_C_RELATION[e.op]}(m, {e.event}, {x(e.lhs)}, {x(e.rhs)})"
             op = {"==": "==", "<>": "!="}.get(e.op, e.op)
+            if (self._held is not None and local_types is None and op in _C_RELATION
+                    and ir.REAL in (self.type_of(e.lhs), self.type_of(e.rhs))):
+                self._held.append(e)
+                k = sum(count for _, count in self.block_relations.values()) + len(self._held) - 1
+                return f"block_relation(m, {k}, {x(e.lhs)} {op} {x(e.rhs)})"
             return f"({x(e.lhs)} {op} {x(e.rhs)})"
         if isinstance(e, ir.Sample):
             return f"sample_tick(m, {e.index}, {x(e.start)}, {x(e.interval)})"
@@ -593,11 +602,17 @@ class CModel:
                  "    int bad_subscript = 0;"]
         for k, name in enumerate(block.tearing):
             lines.append(f"    {self.var(name)} = x[{k}];")
+        if block.linear is None:
+            self._held = []
         for a in block.inner:
             lines += self.assignment(a, "    ")
         for k, eq in enumerate(block.residuals):
             lines.append(f"    /* {eq.location}: {c_comment(eq.text)} */")
             lines.append(f"    res[{k}] = {self.expr(eq.residual)};")
+        if block.linear is None:
+            first = sum(count for _, count in self.block_relations.values())
+            self.block_relations[block.index] = (first, len(self._held))
+            self._held = None
         lines.append(_subscript_check("    ", f"{_kind(block)} block {block.index}"))
         lines += ["    return MODEL_OK;", "}"]
         return "\n".join(lines)
@@ -751,8 +766,9 @@ class CModel:
             solve = (f"solve_linear(m, {self.linear_slots[block.index]}, {c_string(description)}, {n}, x, names, "
                      f"residual_{block.index}, jacobian_{block.index})")
         else:
+            first, count = self.block_relations[block.index]
             solve = (f"solve_nonlinear(m, {c_string(description)}, {n}, x, nominal, names, "
-                     f"residual_{block.index})")
+                     f"residual_{block.index}, {first}, {count})")
         return [f"{indent}{{   /* {_kind(block)} block {block.index}: {n} unknown(s), "
                 f"{len(block.inner)} computed from them */"] + (
                 [] if block.linear is not None else
@@ -1227,6 +1243,7 @@ def _model_definition(c: CModel, slots: list, guid: str, code: ModelCode, block_
             f".n_when_conditions = {len(model.when_conditions) + model.n_algorithm_conditions},",
             f"    .max_block_size = {max(block_sizes, default=0)},",
             f"    .n_linear_blocks = {len(linear_sizes)}, .linear_block_sizes = {linear_ref},",
+            f"    .n_block_relations = {sum(n for _, n in c.block_relations.values())},",
             f"    .n_time_events = {model.n_time_events}, .n_samples = {model.n_samples}, "
             f".n_delays = {model.n_delays},",
             f"    .initial_conditions = {initial_ref}, .uses_terminal = {int(uses_terminal)},",

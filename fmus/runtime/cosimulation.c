@@ -648,6 +648,7 @@ fmi2Status do_step(ModelInstance *m, double t_start, double t_end) {
         /* try the step; model errors are expected now, and retried */
         double err = 0;
         int status;
+        const unsigned long pieces = rt->count.piece_solves;
         rt->quiet = 1;
         rt->message[0] = '\0';
         switch (method) {
@@ -703,6 +704,11 @@ fmi2Status do_step(ModelInstance *m, double t_start, double t_end) {
             continue;
         }
         rejected_in_a_row = 0;
+        /* A block went to another piece of its relations (a Schmitt trigger's output to its
+         * other limit): the Jacobian is of the piece before, and the W-method's steps with it
+         * barely move the states yet pass their error test (the oscillator of
+         * MslNeedsTests stopped at its first switch). */
+        if (rt->count.piece_solves != pieces) rt->jacobian_valid = 0;
         if (!fixed_step) { /* a step cut short by t_end or a time event does not shrink the next */
             double growth = err > 0 ? fmin(5.0, 0.8 / error_root(method, err)) : 5.0;
             rt->h = (target == t_stop) ? fmax(h * growth, rt->h) : h * growth;

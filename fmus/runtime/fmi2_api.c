@@ -318,7 +318,7 @@ static void allocate_blocks(ModelInstance *m) {
                           (rt->n_checked + rt->n_discrete_reals + nu) *
                               sizeof(fmi2ValueReference) +
                           (nx + 2 * nl) * sizeof(size_t) + nr + ni +
-                          MODEL.n_assertions + nl;
+                          MODEL.n_assertions + nl + MODEL.n_block_relations;
     rt->persistent = cb->allocateMemory(1, rt->persistent_size);
     rt->scratch = cb->allocateMemory(1, scratch_size + 1);
     if (!rt->persistent || !rt->scratch) return;
@@ -401,6 +401,8 @@ static void allocate_blocks(ModelInstance *m) {
     rt->assertion_warned = carve(&p, MODEL.n_assertions, 1);
     rt->linear_factored = carve(&p, nl, 1);
     memset(rt->linear_factored, 0, nl);
+    m->held_relations = carve(&p, MODEL.n_block_relations, 1);
+    memset(m->held_relations, 0, MODEL.n_block_relations);
 }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,

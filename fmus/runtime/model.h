@@ -60,6 +60,7 @@ typedef struct {
     size_t max_block_size;            /* largest algebraic block: size of the Newton workspace */
     size_t n_linear_blocks;           /* the blocks solve_linear solves, each with a slot */
     const size_t *linear_block_sizes; /* their unknowns, by slot (NULL: none) */
+    size_t n_block_relations;         /* relations without an event in nonlinear blocks */
     /* Time events: relations of time with a discrete-time threshold (time_ge ...), samples
      * (sample_tick) and delays (delayed), numbered from 0 in each kind. */
     size_t n_time_events, n_samples, n_delays;
@@ -175,6 +176,9 @@ struct ModelInstance {
     double *z;              /* event indicators, one per relation */
     int *rel;               /* frozen relation values, one per relation */
     int *cond, *pre_cond;   /* when-conditions now and at the previous event iteration */
+    /* per relation without an event in a nonlinear block's residual: 0 while it is evaluated,
+     * 1 + the value solve_nonlinear holds it at while it searches the block's pieces */
+    unsigned char *held_relations;
     int is_initial;         /* initial(): during the initialisation */
     int is_homotopy;        /* homotopy(actual, simplified) is simplified: in the first solve
                              * of the initialisation (MLS 3.7.4.4) */
@@ -226,6 +230,12 @@ int assertion_failed(ModelInstance *m, size_t k);
 /* terminate(MODEL.terminate_messages[k]) in a when-clause: the simulation is to end here. */
 void request_terminate(ModelInstance *m, size_t k);
 
+/* A relation without an event (noEvent, smooth) in the residual of a nonlinear block, number
+ * k of MODEL.n_block_relations: its value, or the value solve_nonlinear holds it at. */
+static inline int block_relation(const ModelInstance *m, size_t k, int value) {
+    return m->held_relations[k] ? m->held_relations[k] - 1 : value;
+}
+
 /* Residual of a nonlinear block: writes the n unknowns x into the model's variables, evaluates
  * whatever the block computes explicitly from them, and writes n residuals. */
 typedef int (*ResidualFunction)(ModelInstance *m, const double *x, double *residual);
@@ -233,11 +243,16 @@ typedef int (*ResidualFunction)(ModelInstance *m, const double *x, double *resid
 /* Newton's method with a finite-difference Jacobian, LU with partial pivoting and a damped step.
  * x holds the initial guess on entry and the solution on return; on success the residual
  * function has last been called at the solution, so the model's variables are consistent.
- * nominal: n scaling magnitudes (|x| is compared against them).  On failure it logs which
+ * nominal: n scaling magnitudes (|x| is compared against them).  The block's relations without
+ * an event are numbers first_relation .. first_relation + n_relations - 1: where Newton fails
+ * from the guess, it is tried again with each combination of their values held (each a smooth
+ * piece of a piecewise residual), and a solution found there counts only where Newton
+ * converges to it with the relations free (newton.c).  On failure it logs which
  * block (description) and which unknowns (names) did not converge, at which time, and returns
  * MODEL_ERROR. */
 int solve_nonlinear(ModelInstance *m, const char *description, size_t n, double *x,
-                    const double *nominal, const char *const *names, ResidualFunction residual);
+                    const double *nominal, const char *const *names, ResidualFunction residual,
+                    size_t first_relation, size_t n_relations);
 
 /* Jacobian of a linear block: writes the n x n derivatives of its residuals with respect to its
  * unknowns (row major), which do not depend on the unknowns. */

@@ -18,8 +18,11 @@
  * the residual cannot be reduced any more, the iterate is accepted if the correction is below
  * NEWTON_NOISE_TOLERANCE: the residual is then at its rounding floor (an ill-conditioned block).
  *
+ * Where Newton fails even so, the block is solved on each smooth piece of its residual
+ * (solve_on_pieces), up to NEWTON_MAX_HELD_RELATIONS relations without an event.
+ *
  * Workspace (m->newton_work, n * (n + 6) doubles): Jacobian n*n, f, f_trial, dx, x_trial,
- * x_guess. */
+ * x_guess, x_best. */
 #include <float.h>
 #include <math.h>
 #include <stdio.h>
@@ -31,6 +34,7 @@
 #define NEWTON_TOLERANCE 1e-12
 #define NEWTON_NOISE_TOLERANCE 1e-6
 #define CHORD_CONTRACTION 0.25
+#define NEWTON_MAX_HELD_RELATIONS 8
 
 static double nominal_of(const double *nominal, size_t i) {
     return (nominal && nominal[i] != 0) ? fabs(nominal[i]) : 1.0;
@@ -78,43 +82,71 @@ static int too_large(ModelInstance *m, const char *kind, const char *description
     return 1;
 }
 
-int solve_nonlinear(ModelInstance *m, const char *description, size_t n, double *x,
-                    const double *nominal, const char *const *names, ResidualFunction residual) {
-    if (too_large(m, "nonlinear", description, n)) return MODEL_ERROR;
+/* The Jacobian at x (residual f there) by one-sided differences, forward (side 1) or backward
+ * (side -1), one column per unknown, LU-factored in place in the workspace.  Returns MODEL_OK,
+ * or MODEL_ERROR with *reason. */
+static int factored_jacobian(ModelInstance *m, size_t n, const double *x, const double *f,
+                             const double *nominal, ResidualFunction residual, double side,
+                             const char **reason) {
+    double *jacobian = m->newton_work, *f_trial = jacobian + n * n + n;
+    double *x_trial = f_trial + 2 * n;
+    for (size_t j = 0; j < n; j++) {
+        memcpy(x_trial, x, n * sizeof(double));
+        x_trial[j] += side * sqrt(DBL_EPSILON) * fmax(fabs(x[j]), nominal_of(nominal, j));
+        double delta = x_trial[j] - x[j]; /* the step actually representable */
+        if (!isfinite(residual_norm(m, residual, x_trial, f_trial, n))) {
+            *reason = "the residual is not finite near the iterate";
+            return MODEL_ERROR;
+        }
+        for (size_t i = 0; i < n; i++) jacobian[i * n + j] = (f_trial[i] - f[i]) / delta;
+    }
+    if (lu_factor(jacobian, n, RUNTIME(m)->newton_pivots) != MODEL_OK) {
+        *reason = "singular Jacobian";
+        return MODEL_ERROR;
+    }
+    return MODEL_OK;
+}
+
+/* Newton's correction at x is below NEWTON_NOISE_TOLERANCE but the residual does not decrease:
+ * whether x is at the residual's rounding floor (the correction from the backward differences
+ * is as small) or on a kink of a piecewise residual, where the derivative on the other side
+ * points elsewhere (a limiter at its limit: the correction from inside its linear region is
+ * tiny, the root is on the other limit).  Leaves the backward differences' factored Jacobian
+ * and correction in the workspace (Jacobian and dx), from which Newton goes on at a kink. */
+static int at_rounding_floor(ModelInstance *m, size_t n, const double *x, const double *f,
+                             const double *nominal, ResidualFunction residual) {
+    const char *reason;
+    double *dx = m->newton_work + n * n + 2 * n;
+    if (factored_jacobian(m, n, x, f, nominal, residual, -1, &reason) != MODEL_OK) return 0;
+    for (size_t i = 0; i < n; i++) dx[i] = -f[i];
+    lu_solve(m->newton_work, n, RUNTIME(m)->newton_pivots, dx);
+    return scaled_norm(dx, x, nominal, n) <= NEWTON_NOISE_TOLERANCE;
+}
+
+/* Damped Newton from x (above).  Returns MODEL_OK with x the solution and the model's variables
+ * at it, or MODEL_ERROR with *reason, the residual's norm and the iterations taken. */
+static int newton(ModelInstance *m, size_t n, double *x, const double *nominal,
+                  ResidualFunction residual, const char **reason, double *norm_out,
+                  int *iterations) {
     double *jacobian = m->newton_work;
     double *f = jacobian + n * n, *f_trial = f + n, *dx = f_trial + n, *x_trial = dx + n;
-    double *x_guess = x_trial + n;
     int *pivots = RUNTIME(m)->newton_pivots;
-    const char *reason = "no convergence";
     int iteration = 0;
 
-    memcpy(x_guess, x, n * sizeof(double));
+    *reason = "no convergence";
     double norm = residual_norm(m, residual, x, f, n);
     if (!isfinite(norm)) {
-        reason = "the residual is not finite at the initial guess";
+        *reason = "the residual is not finite at the initial guess";
         goto failed;
     }
-
     int fresh = 0, refresh = 1, at_x = 1; /* at_x: the residual was last evaluated at x */
     double previous_correction = INFINITY, fresh_correction = INFINITY;
     while (norm > 0) {
         if (++iteration > NEWTON_MAX_ITERATIONS) goto failed;
 
-        if (refresh) { /* forward differences, one column per unknown */
-            for (size_t j = 0; j < n; j++) {
-                memcpy(x_trial, x, n * sizeof(double));
-                x_trial[j] += sqrt(DBL_EPSILON) * fmax(fabs(x[j]), nominal_of(nominal, j));
-                double delta = x_trial[j] - x[j]; /* the step actually representable */
-                if (!isfinite(residual_norm(m, residual, x_trial, f_trial, n))) {
-                    reason = "the residual is not finite near the iterate";
-                    goto failed;
-                }
-                for (size_t i = 0; i < n; i++) jacobian[i * n + j] = (f_trial[i] - f[i]) / delta;
-            }
-            if (lu_factor(jacobian, n, pivots) != MODEL_OK) {
-                reason = "singular Jacobian";
+        if (refresh) {
+            if (factored_jacobian(m, n, x, f, nominal, residual, 1, reason) != MODEL_OK)
                 goto failed;
-            }
             fresh = 1;
             refresh = 0;
             at_x = 0;
@@ -129,8 +161,10 @@ int solve_nonlinear(ModelInstance *m, const char *description, size_t n, double 
         }
         if (fresh) { /* two new Jacobians in a row that do not help: the rounding floor */
             if (correction <= NEWTON_NOISE_TOLERANCE &&
-                correction > CHORD_CONTRACTION * fresh_correction)
-                break;
+                correction > CHORD_CONTRACTION * fresh_correction) {
+                if (at_rounding_floor(m, n, x, f, nominal, residual)) break;
+                correction = scaled_norm(dx, x, nominal, n); /* a kink: from its other side */
+            }
             fresh_correction = correction;
         }
 
@@ -147,8 +181,10 @@ int solve_nonlinear(ModelInstance *m, const char *description, size_t n, double 
                 refresh = 1;
                 continue;
             }
-            if (correction <= NEWTON_NOISE_TOLERANCE) break;
-            reason = "the residual does not decrease along the Newton direction";
+            if (correction <= NEWTON_NOISE_TOLERANCE && at_rounding_floor(m, n, x, f, nominal,
+                                                                          residual))
+                break;
+            *reason = "the residual does not decrease along the Newton direction";
             goto failed;
         }
         memcpy(x, x_trial, n * sizeof(double));
@@ -162,14 +198,82 @@ int solve_nonlinear(ModelInstance *m, const char *description, size_t n, double 
     if (!at_x) residual(m, x, f); /* leave the model's variables at the solution */
     return MODEL_OK;
 
-failed:;
-    char why[200];
-    snprintf(why, sizeof(why), "%s (residual norm %g after %d iterations)", reason, norm,
-             iteration);
+failed:
+    *norm_out = norm;
+    *iterations = iteration;
+    return MODEL_ERROR;
+}
+
+/* Distance of x from the guess, scaled as the corrections are. */
+static double scaled_distance(const double *x, const double *guess, const double *nominal,
+                              size_t n) {
+    double result = 0;
+    for (size_t i = 0; i < n; i++)
+        result = fmax(result, fabs(x[i] - guess[i]) /
+                                  fmax(fabs(guess[i]), nominal_of(nominal, i)));
+    return result;
+}
+
+/* Newton failed from the guess: the block is tried on each smooth piece of its residual, with
+ * its n_relations relations without an event held at each combination of values.  A piece's
+ * solution counts only where Newton with the relations free converges from it (so it solves
+ * the model's equations, on a piece that is consistent with it); of those, the one nearest the
+ * guess is taken: where a circuit with hysteresis has several, the one it is closest to (and
+ * where the guess's branch has ended, as when a Schmitt trigger switches, the only one).
+ * Returns MODEL_OK with x that solution and the model's variables at it, else MODEL_ERROR. */
+static int solve_on_pieces(ModelInstance *m, size_t n, double *x, const double *x_guess,
+                           double *x_best, const double *nominal, ResidualFunction residual,
+                           size_t first_relation, size_t n_relations) {
+    unsigned char *held = m->held_relations + first_relation;
+    const char *reason;
+    double norm, best = INFINITY;
+    int iterations;
+    for (unsigned long pieces = 1ul << n_relations, piece = 0; piece < pieces; piece++) {
+        for (size_t k = 0; k < n_relations; k++) held[k] = (unsigned char)(1 + ((piece >> k) & 1));
+        memcpy(x, x_guess, n * sizeof(double));
+        int solved = newton(m, n, x, nominal, residual, &reason, &norm, &iterations);
+        memset(held, 0, n_relations);
+        if (solved != MODEL_OK ||
+            newton(m, n, x, nominal, residual, &reason, &norm, &iterations) != MODEL_OK)
+            continue;
+        double distance = scaled_distance(x, x_guess, nominal, n);
+        if (distance < best) {
+            best = distance;
+            memcpy(x_best, x, n * sizeof(double));
+        }
+    }
+    if (!(best < INFINITY)) return MODEL_ERROR;
+    memcpy(x, x_best, n * sizeof(double));
+    residual(m, x, m->newton_work + n * n); /* leave the model's variables at the solution */
+    RUNTIME(m)->count.piece_solves++;
+    return MODEL_OK;
+}
+
+int solve_nonlinear(ModelInstance *m, const char *description, size_t n, double *x,
+                    const double *nominal, const char *const *names, ResidualFunction residual,
+                    size_t first_relation, size_t n_relations) {
+    if (too_large(m, "nonlinear", description, n)) return MODEL_ERROR;
+    double *x_guess = m->newton_work + n * n + 4 * n, *x_best = x_guess + n;
+    const char *reason;
+    double norm;
+    int iterations;
+
+    memcpy(x_guess, x, n * sizeof(double));
+    if (newton(m, n, x, nominal, residual, &reason, &norm, &iterations) == MODEL_OK)
+        return MODEL_OK;
+    int pieces = n_relations > 0 && n_relations <= NEWTON_MAX_HELD_RELATIONS;
+    if (pieces && solve_on_pieces(m, n, x, x_guess, x_best, nominal, residual, first_relation,
+                                  n_relations) == MODEL_OK)
+        return MODEL_OK;
+    char why[300];
+    snprintf(why, sizeof(why), "%s (residual norm %g after %d iterations)%s", reason, norm,
+             iterations, pieces ? "; nor on any piece of its relations without an event"
+                      : n_relations ? "; too many relations without an event to try its pieces"
+                                    : "");
     report_failure(m, "nonlinear", description, n, x, names, why);
     /* never leave NaNs from a failed iterate behind as the next initial guess */
     memcpy(x, x_guess, n * sizeof(double));
-    residual(m, x, f);
+    residual(m, x, m->newton_work + n * n);
     return MODEL_ERROR;
 }
 

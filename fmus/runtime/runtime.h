@@ -145,6 +145,8 @@ typedef struct {
         unsigned long events;         /* state events located inside fmi2DoStep */
         unsigned long linear_solves;  /* solve_linear calls, and how many of them factored */
         unsigned long linear_factorizations; /* A, which an unchanged A does not */
+        unsigned long piece_solves;   /* nonlinear blocks solved on a piece of their relations
+                                       * (newton.c: where Newton failed from the guess) */
     } count;
 
     /* While the integrator tries a step, model errors are expected (it retries with a smaller

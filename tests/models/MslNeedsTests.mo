@@ -146,6 +146,37 @@ package MslNeedsTests "Constructs that examples of the Modelica Standard Library
     v_out - v_n = R2*i;
   end LimitedAmplifier;
 
+  model RelaxationOscillator
+    "Electrical.Analog.Examples.OpAmps.Multivibrator in its equations: IdealizedOpAmpLimited with positive feedback through R1, R2 (a Schmitt trigger) charging a capacitor through R at its inverting input; where the capacitor reaches the trigger's threshold, the output's branch of the algebraic loop ends and the only solution left is on the other limit"
+    parameter Real V0 = 15000 "No-load amplification";
+    parameter Real Vps = 15 "Positive supply voltage";
+    parameter Real Vns = -15 "Negative supply voltage";
+    parameter Real R1 = 1000 "From the non-inverting input to ground";
+    parameter Real R2 = 1000 "From the output to the non-inverting input";
+    parameter Real R = 1000 "From the output to the capacitor";
+    parameter Real C = 1e-5 "Capacitance";
+    Real v_c(start = -10, fixed = true) "Capacitor voltage at the inverting input";
+    Real v_p "Non-inverting input";
+    Real i "Current through the divider";
+    Real v_in "Input voltage difference";
+    Real v_out "Output voltage";
+  equation
+    v_in = v_p - v_c;
+    v_out = smooth(0, noEvent(if V0*v_in > Vps then Vps else if V0*v_in < Vns then Vns else V0*v_in));
+    v_p = R1*i;
+    v_out - v_p = R2*i;
+    C*der(v_c) = (v_out - v_c)/R;
+    annotation(Documentation(info = "<html><p>At v_c = -10 V only the upper limit solves the loop. v_c charges towards it with RC = 10 ms until the upper limit's branch ends at v_c = 7.5 V - Vps/V0 (v_in = Vps/V0), then towards the lower limit until v_c = -(7.5 V - Vps/V0), and so on: each switch at a time of closed form.</p></html>"));
+  end RelaxationOscillator;
+
+  model NoPieceSolves
+    "A loop that no piece of its relations solves: each piece's root lies on the other piece, so Newton fails, and so does every piece"
+    Real x(start = 0.5) "No solution";
+  equation
+    0 = noEvent(if x > 0 then x + 1 + time else x - 1 - time);
+    annotation(Documentation(info = "<html><p>For x &gt; 0 the residual x + 1 + t is positive, for x &lt;= 0 x - 1 - t is negative: the FMU must fail, naming the block.</p></html>"));
+  end NoPieceSolves;
+
   model IdealDiodeHalfWave
     "Electrical.Analog.Ideal.IdealDiode's equations feeding a resistor from a sine: the Boolean off = s < 0 is in the algebraic loop of s (a mixed block)"
     constant Real pi = 3.14159265358979323846;

@@ -104,7 +104,7 @@ static int evaluate(ModelInstance *m) {
     static const char *const w_names[] = {"w"};
     static const double w_nominal[] = {1};
     double w[1] = {r[W]};
-    if (solve_nonlinear(m, "w^2 + w = x + b", 1, w, w_nominal, w_names, residual_w) != MODEL_OK)
+    if (solve_nonlinear(m, "w^2 + w = x + b", 1, w, w_nominal, w_names, residual_w, 0, 0) != MODEL_OK)
         return MODEL_ERROR;
 
     static const char *const v_names[] = {"v1", "v2"};
@@ -112,7 +112,7 @@ static int evaluate(ModelInstance *m) {
     double v[2] = {r[V1], r[V2]};
     r[LIN_CALLS] = 0;
     if (solve_nonlinear(m, "3 v1 + v2 = x, v1 - v2 = 1", 2, v, v_nominal, v_names,
-                        residual_v) != MODEL_OK)
+                        residual_v, 0, 0) != MODEL_OK)
         return MODEL_ERROR;
 
     m->b[LOW] = rel_lt(m, 0, r[X], r[THRESHOLD]);
