@@ -249,6 +249,15 @@ static int solve_on_pieces(ModelInstance *m, size_t n, double *x, const double *
     return MODEL_OK;
 }
 
+/* Whether a block may be solved on another piece of its relations than Newton from the guess
+ * reaches: not between the steps of an importer's integrator in Model Exchange, whose trial
+ * points would each choose a piece, so that the derivatives would stop being a function of the
+ * states (OpAmps.SignalGenerator: 29.9 V off with fmpy's CVode, and no message); there the
+ * block fails at its branch's end, as an error. */
+static int may_change_piece(const ModelInstance *m) {
+    return !(m->type == fmi2ModelExchange && m->fmi_state == STATE_CONTINUOUS_TIME_MODE);
+}
+
 int solve_nonlinear(ModelInstance *m, const char *description, size_t n, double *x,
                     const double *nominal, const char *const *names, ResidualFunction residual,
                     size_t first_relation, size_t n_relations) {
@@ -261,15 +270,18 @@ int solve_nonlinear(ModelInstance *m, const char *description, size_t n, double 
     memcpy(x_guess, x, n * sizeof(double));
     if (newton(m, n, x, nominal, residual, &reason, &norm, &iterations) == MODEL_OK)
         return MODEL_OK;
-    int pieces = n_relations > 0 && n_relations <= NEWTON_MAX_HELD_RELATIONS;
+    const int change = may_change_piece(m);
+    int pieces = change && n_relations > 0 && n_relations <= NEWTON_MAX_HELD_RELATIONS;
     if (pieces && solve_on_pieces(m, n, x, x_guess, x_best, nominal, residual, first_relation,
                                   n_relations) == MODEL_OK)
         return MODEL_OK;
     char why[300];
     snprintf(why, sizeof(why), "%s (residual norm %g after %d iterations)%s", reason, norm,
              iterations, pieces ? "; nor on any piece of its relations without an event"
-                      : n_relations ? "; too many relations without an event to try its pieces"
-                                    : "");
+                      : !n_relations ? ""
+                      : !change ? "; in Model Exchange's continuous-time mode not tried on the other "
+                                  "pieces of its relations without an event"
+                                : "; too many relations without an event to try its pieces");
     report_failure(m, "nonlinear", description, n, x, names, why);
     /* never leave NaNs from a failed iterate behind as the next initial guess */
     memcpy(x, x_guess, n * sizeof(double));
