@@ -321,6 +321,34 @@ def test_for_equations_over_ranges_with_a_step(corpus_fmu, interface):
 
 
 @pytest.mark.parametrize("interface", INTERFACES)
+def test_for_statements_count_down_by_a_negative_step(corpus_fmu, interface):
+    """A for-statement's range with a negative step, given as -1 (rumoca's negation of the
+    literal 1) or by an input of the function at run time: the loop counted up only to its
+    bound and so did not run (firstTrueIndex counted down gave 0 throughout, with no
+    message)."""
+    r = simulate(corpus_fmu("ForLoopTests.CountedDown"), interface, 1.0,
+                 output=["first", "down", "up", "byParameter", "x"])
+    t = r["time"]
+    away = np.min(np.abs(t[:, None] - np.array([0.2, 0.5])[None, :]), axis=1) > 1e-9
+    np.testing.assert_array_equal(r["first"][away], np.select([t < 0.2, t < 0.5], [0, 2], 1)[away])
+    assert np.all(r["down"] == 9) and np.all(r["up"] == 12) and np.all(r["byParameter"] == 6)
+    assert np.max(np.abs(r["x"] - np.clip(2 * (t - 0.2), 0, 0.6) - np.clip(t - 0.5, 0, None))) \
+        < STATE_ERROR
+
+
+def test_a_range_of_step_0_fails_the_call_naming_it(corpus_fmu):
+    """A step known only at run time that is 0 would loop for ever: the call fails, naming
+    the function and the loop variable."""
+    from fmpy import simulate_fmu
+    log = []
+    with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
+        simulate_fmu(corpus_fmu("ForLoopTests.CountedDown"), stop_time=1.0, start_values={"s": 0},
+                     logger=lambda *args: log.append(args[-1].decode()))
+    assert any("function rangeSum: the range of i has the step 0 at t = 0" in m
+               for m in log), log
+
+
+@pytest.mark.parametrize("interface", INTERFACES)
 def test_nested_for_equations(corpus_fmu, interface):
     r = simulate(corpus_fmu("ForLoopTests.NestedLoops"), interface, 1.0, output=names("x", 3, 2))
     for i in range(1, 4):
@@ -752,6 +780,7 @@ CORPUS = [
     "ArrayTests.BlockMatrix", "ArrayTests.MatrixBlocks",
     "ForLoopTests.DecayChain", "ForLoopTests.Cascade", "ForLoopTests.SteppedRange",
     "ForLoopTests.NestedLoops", "ForLoopTests.LoopWithAlgebraic", "ForLoopTests.NeighbourChain",
+    "ForLoopTests.CountedDown",
     "InitialDiscreteTests.Thermostat", "InitialDiscreteTests.FromParameter",
     "InitialDiscreteTests.WithFreeState",
     "AlgorithmTests.Saturation", "AlgorithmTests.Feedback", "AlgorithmTests.Chained",

@@ -528,12 +528,7 @@ class CModel:
                     call = f"{x(targets[0])} = {call}"
                 lines.append(f"{indent}{call};")
             elif st.kind == "for":
-                start, step, stop = (x(v) for v in st.value)
-                var = self.local(st.target)
-                cmp = "<=" if not (isinstance(st.value[1], ir.Const) and st.value[1].value < 0) else ">="
-                lines.append(f"{indent}for ({var} = {start}; {var} {cmp} {stop}; {var} += {step}) {{")
-                lines += self.statements(st.body, local_types, indent + "    ")
-                lines.append(f"{indent}}}")
+                lines += self.for_statement(st, local_types, indent)
             elif st.kind == "while":
                 lines.append(f"{indent}while ({x(st.value)}) {{")
                 lines += self.statements(st.body, local_types, indent + "    ")
@@ -566,6 +561,37 @@ class CModel:
                 lines.append(f"{indent}break;")
         return lines
 
+
+    def for_statement(self, st: ir.Statement, local_types, indent: str) -> list:
+        """A for-statement over start:step:stop: the range evaluated once, before the loop
+        (MLS 11.2.2.1), and counted down where the step is negative (a step given as -1 is the
+        negation of a literal, which the loop's test took for an upward count: the loop did
+        not run)."""
+        var = self.local(st.target)
+        start, step, stop = st.value
+        c_type = _C_TYPE[self.type_of(ir.Local(st.target), local_types)]
+        first, by, last = (self._local_names((id(st), part), f"{var}_{part}")
+                           for part in ("first", "step", "last"))
+        try:   # a step known at translation
+            sign = ir.evaluate(step, {})
+        except (KeyError, TypeError, ArithmeticError):
+            sign = None
+        test = (f"{var} <= {last}" if sign is not None and sign > 0 else
+                f"{var} >= {last}" if sign is not None and sign < 0 else
+                f"({by} > 0 ? {var} <= {last} : {var} >= {last})")
+        zero = [] if sign is not None else [   # (of one known at translation, rumoca says)
+            f"{indent}    if ({by} == 0) {{",
+            f"{indent}        model_log_error(m, \"function %s: the range of {c_comment(st.target)} "
+            f"has the step 0 at t = %.17g\", {c_string(self._function_name)}, m->time);",
+            f"{indent}        bad_subscript = 2;",
+            f"{indent}        goto done;",
+            f"{indent}    }}"]
+        return ([f"{indent}{{   /* for {st.target} in its range, evaluated once */",
+                 f"{indent}    const {c_type} {first} = {self.expr(start, local_types)}, "
+                 f"{by} = {self.expr(step, local_types)}, {last} = {self.expr(stop, local_types)};"]
+                + zero + [f"{indent}    for ({var} = {first}; {test}; {var} += {by}) {{"]
+                + self.statements(st.body, local_types, indent + "        ")
+                + [f"{indent}    }}", f"{indent}}}"])
 
     def when_statement(self, st: ir.Statement, local_types, indent: str) -> list:
         """A when-statement: every condition's value is stored first (when_edge, after the

@@ -69,5 +69,45 @@ i.</p></html>"));
     end for;
     annotation(Documentation(info = "<html><p>T[n - k] = exp(-t) (1 + t + ... + t^k/k!).</p></html>"));
   end NeighbourChain;
-  annotation(Documentation(info = "<html><p>Test models of for-equations.</p></html>"));
+  function firstTrueIndex
+    "Modelica.Math.BooleanVectors.firstTrueIndex without its return: counted down, the last true element assigned is the first"
+    input Boolean b[:] "Boolean vector";
+    output Integer index "Index of its first true element, 0 if none";
+  algorithm
+    index := 0;
+    for i in size(b, 1):-1:1 loop
+      if b[i] then
+        index := i;
+      end if;
+    end for;
+  end firstTrueIndex;
+
+  function rangeSum "The sum of the elements of from:step:to"
+    input Integer from "First element";
+    input Integer step "Step, of either sign";
+    input Integer to "Bound";
+    output Integer total "Sum of the range's elements";
+  algorithm
+    total := 0;
+    for i in from:step:to loop
+      total := total + i;
+    end for;
+  end rangeSum;
+
+  model CountedDown "for-statements whose range counts down, by a step known at translation or only at run time"
+    parameter Integer s = -1 "A step of run time";
+    Integer first "0, 2 from t = 0.2, 1 from t = 0.5";
+    Integer down "5 + 3 + 1";
+    Integer up "1 + 4 + 7";
+    Integer byParameter "3 + 2 + 1";
+    Real x(start = 0, fixed = true) "Integral of first";
+  equation
+    first = firstTrueIndex({time > 0.5, time > 0.2, time > 0.8});
+    down = rangeSum(5, -2, 1);
+    up = rangeSum(1, 3, 7);
+    byParameter = rangeSum(3, s, 1);
+    der(x) = first;
+    annotation(Documentation(info = "<html><p>first = 0 until t = 0.2, 2 until t = 0.5, then 1; x its integral; down = 9, up = 12, byParameter = 6.</p></html>"));
+  end CountedDown;
+  annotation(Documentation(info = "<html><p>Test models of for-equations and for-statements.</p></html>"));
 end ForLoopTests;
