@@ -100,6 +100,12 @@ def translate(path: str, model_name: str, libraries=()) -> Translation:
         directional = (c.directional_function(eval_steps), None)
     except differentiate.NotDifferentiable as exc:
         directional = (None, f"the exporter cannot differentiate the model: {exc}")
+    initial_directional = None   # where the initialisation solves a problem of its own
+    if directional[0] is not None and init_steps is not None:
+        try:
+            initial_directional = c.initial_directional_function(init_steps)
+        except differentiate.NotDifferentiable:
+            pass   # refused in Initialization Mode with a message (runtime: fmi2_api.c)
     parameter_order = _parameter_order(model, roles)
     dependencies = _dependencies(eval_steps, roles, model)
     initial_dependencies = _initial_dependencies(eval_steps, init_steps, parameter_order, roles,
@@ -118,7 +124,8 @@ def translate(path: str, model_name: str, libraries=()) -> Translation:
         autonomous=not any(_propagate(eval_steps, model, {"time"}, {}).get(
             structure.derivative_name(s)) for s in roles.states),
         directional=directional,
-        overwritten_starts=_overwritten_starts(model, roles, eval_steps + (init_steps or []))))
+        overwritten_starts=_overwritten_starts(model, roles, eval_steps + (init_steps or [])),
+        initial_directional=initial_directional))
     # external objects are no FMU variables
     exported = {name: slot for name, slot in slots.items() if slot.type != ir.OBJECT}
     xml_without_guid = model_description.render(model, roles, exported, identifier, "{GUID}",

@@ -797,6 +797,8 @@ CORPUS = [
     "ExpressionTests.Homotopy", "ExpressionTests.HomotopyRoot", "MslNeedsTests.RootsOfTheInputsSize",
     "MslNeedsTests.OutputSizedByAParameter", "MslNeedsTests.IdealDiodeHalfWave",
     "ExtrapolationTests.Ramp", "ExtrapolationTests.NotInTime",
+    "InitialisationTests.SteadyStateOfInput", "InitialisationTests.StartOfParameters",
+    "MslNeedsTests.RelaxationOscillator", "MslNeedsTests.NoPieceSolves",
 ]
 
 
@@ -810,12 +812,14 @@ def test_corpus_models_pass_fmpy_validation(corpus_fmu, model, fmi):
 # The models whose C uses what the others do not add (functions with several or array outputs
 # and their accessors, algorithm functions with events, enumerations, initial values of
 # discrete variables, run-time subscripts, outputs sized by the inputs' sizes, mixed blocks,
-# the ranges of Reals and Integers).
+# the ranges of Reals and Integers, for-statements counted either way, the initialisation's
+# directional derivatives, the relations of algebraic loops).
 STRICT = ["FunctionOutputTests.Polar", "FunctionOutputTests.ArrayThenScalar",
           "FunctionOutputTests.SkippedOutputs", "AlgorithmTests.Saturation", "AlgorithmTests.Counter",
           "EnumerationTests.ModeSwitch", "InitialDiscreteTests.Thermostat", "ArrayTests.RowOfTable",
           "MslNeedsTests.RootsOfTheInputsSize", "MslNeedsTests.IdealDiodeHalfWave",
-          "ExtrapolationTests.Ramp", "ParameterTests.Ranges"]
+          "ExtrapolationTests.Ramp", "ParameterTests.Ranges", "ForLoopTests.CountedDown",
+          "InitialisationTests.SteadyStateOfInput", "MslNeedsTests.RelaxationOscillator"]
 
 
 @pytest.mark.parametrize("fmi", [2, 3])

@@ -807,18 +807,57 @@ def test_directional_derivatives_in_initialization_mode_match_central_difference
     assert resolved > 0 and kinks <= resolved // 10, (resolved, kinks)
 
 
-def test_directional_derivatives_in_initialization_mode_of_initial_equations_are_refused(twins):
-    """Where the initialisation solves a problem of its own (FixedAlgebraic: x from the fixed
-    start of its alias y), the initial unknowns' derivatives are not the evaluation's: refused
-    with a message in Initialization Mode, given after it (d der(x) / d x = -1)."""
+def test_a_start_computed_from_parameters_is_no_known_in_initialization_mode(twins):
+    """StartOfParameters: x(start = 2 p, fixed = true), so x's value in Initialization Mode is
+    the initialisation's (initial = calculated), no known: refused with a message naming it."""
+    _, fmu = twins(os.path.join(MODELS, "InitialisationTests.mo"),
+                   "InitialisationTests.StartOfParameters")
+    f = instance(fmu, FMU3Model)
+    f.enterInitializationMode(startTime=0.0)
+    assert failing(f.getDirectionalDerivative, [f.vr["z"]], [f.vr["x"]], [1.0]) == ERROR
+    assert "x is no known in Initialization Mode: the initialisation computes it" in f.log.text()
+    f.exitInitializationMode()
+    f.terminate()
+    f.freeInstance()
+
+
+def test_directional_derivatives_in_initialization_mode_of_initial_equations(twins):
+    """Where the initialisation solves a problem of its own, the initial unknowns' derivatives
+    are its own steps' (SteadyStateOfInput: x from der(x) = 0 at the initialization, so
+    dx/du = 1 there, 0 after it): against the closed form and against central differences of
+    the FMU's own numbers in Initialization Mode.  The inputs and the states whose start is
+    given are the knowns there; before, every such model was refused."""
+    _, fmu = twins(os.path.join(MODELS, "InitialisationTests.mo"),
+                   "InitialisationTests.SteadyStateOfInput")
+    d = read_model_description(fmu)
+    f = instance(fmu, FMU3Model)
+    vr = f.vr
+    f.enterInitializationMode(startTime=0.0)
+    unknowns = [vr["x"], vr["der(x)"], vr["y"]]
+    assert f.getDirectionalDerivative(unknowns, [vr["u"]], [1.0]) == [1.0, 0.0, 3.0]
+    assert f.getDirectionalDerivative(unknowns, [vr["w"]], [1.0]) == [0.0, 0.0, 6.0]
+    resolved, kinks = against_central_differences(
+        f, d, lambda j, value: f.setFloat64([vr["w"]], [value]), [vr["w"]])
+    assert resolved >= 3 and kinks == 0, (resolved, kinks)
+    f.exitInitializationMode()
+    assert f.getDirectionalDerivative([vr["y"]], [vr["u"]], [1.0]) == [0.0]
+    f.terminate()
+    f.freeInstance()
+
+
+def test_a_start_the_initialisation_only_guesses_has_no_effect_there(twins):
+    """FixedAlgebraic: the state x starts where the fixed start of its alias y puts it; its own
+    start (initial = approx) is only a guess, so in Initialization Mode nothing depends on it
+    (d der(x)/d x = 0, as a central difference there gives); after it, d der(x)/d x = -1."""
     _, fmu = twins(os.path.join(MODELS, "InitialisationTests.mo"), "InitialisationTests.FixedAlgebraic")
     d = read_model_description(fmu)
     state = d.derivatives[0].variable.derivative.valueReference
     derivative = d.derivatives[0].variable.valueReference
     f = instance(fmu, FMU3Model)
     f.enterInitializationMode(startTime=0.0)
-    assert failing(f.getDirectionalDerivative, [derivative], [state], [1.0]) == ERROR
-    assert "initial equations" in f.log.text() and "Initialization Mode" in f.log.text()
+    assert f.getDirectionalDerivative([derivative], [state], [1.0]) == [0.0]
+    f.setFloat64([state], [5.0])
+    assert f.getFloat64([derivative]) == [-2.0]
     f.exitInitializationMode()
     assert f.getDirectionalDerivative([derivative], [state], [1.0]) == [-1.0]
     f.terminate()

@@ -724,7 +724,28 @@ class CModel:
                                        f"to the time: {exc}")
         return text
 
-    def _directional_function(self, steps: list, with_time: bool) -> str:
+    def initial_directional_function(self, steps: list) -> str:
+        """The C function directional_initial(m, dv): directional_function's over the steps
+        of an initialisation that solves a problem of its own (initial equations), which
+        computes the initial unknowns from the inputs and the states whose start is given;
+        without the time's derivative.  Raises differentiate.NotDifferentiable where an
+        expression has no derivative, or where the initialisation computes a parameter
+        (fixed = false), whose derivative the seeds do not carry."""
+        _, _, continuous = self._directional_printer(False)
+        for step in leaves(steps):
+            for target in ([step.target] if isinstance(step, Assignment)
+                           else step.tearing + [a.target for a in step.inner]):
+                slot = self.slots.get(target)
+                variable = self.model.variables.get(target)
+                if slot is not None and slot.type == ir.REAL and target not in continuous and (
+                        variable is None or variable.variability != "discrete"):
+                    raise differentiate.NotDifferentiable(
+                        f"the initialisation computes the parameter {target}")
+        return self._directional_function(steps, with_time=False, name="directional_initial",
+                                          what="of the initialisation")
+
+    def _directional_function(self, steps: list, with_time: bool, name: str = "directional",
+                              what: str = "of the evaluation") -> str:
         leaf, printer, continuous = self._directional_printer(with_time)
         functions, generated = self.model.functions, {}
 
@@ -775,8 +796,8 @@ class CModel:
                      "return MODEL_ERROR;",
                      "    }"]
         return "\n".join(
-            helpers + ["/* directional derivatives of the evaluation: dv by Real value reference */",
-                       "static int directional(ModelInstance *m, double *dv) {",
+            helpers + [f"/* directional derivatives {what}: dv by Real value reference */",
+                       f"static int {name}(ModelInstance *m, double *dv) {{",
                        "    int bad_subscript = 0;", "    (void)dv;"] + body +
             [_subscript_check("    ", "directional derivatives"), "    return MODEL_OK;", "}", ""])
 
@@ -1051,6 +1072,7 @@ class ModelCode:
     autonomous: bool = False
     directional: tuple = (None, None)
     overwritten_starts: set = frozenset()
+    initial_directional: str | None = None   # CModel.initial_directional_function's C
 
 
 def print_model_c(c: CModel, guid: str, code: ModelCode) -> str:
@@ -1068,6 +1090,8 @@ def print_model_c(c: CModel, guid: str, code: ModelCode) -> str:
         c.jacobian_function(b) for b in linear]
     if code.directional[0] is not None:
         residuals.append(code.directional[0])
+    if code.initial_directional is not None:
+        residuals.append(code.initial_directional)
     evaluate = c.steps(code.eval_steps, checks=checks)
     conditions = c.conditions()
     init = (c.steps(code.init_steps, set_pre=getattr(c, "initial_discretes", ()), checks=checks)
@@ -1296,6 +1320,8 @@ def _model_definition(c: CModel, slots: list, guid: str, code: ModelCode, block_
             "    .fire_when_clauses = fire_when_clauses,",
             "    .directional = directional," if directional[0] is not None else
             f"    .no_directional = {c_string(directional[1])},",
+            *(["    .directional_initial = directional_initial,"]
+              if code.initial_directional is not None else []),
             *([f"    .no_output_derivatives = {c_string(c.no_time_derivative)},"]
               if directional[0] is not None and getattr(c, "no_time_derivative", None) else []),
             *([f"    .n_objects = {counts[ir.OBJECT]}, .destroy_object = destroy_object,"]

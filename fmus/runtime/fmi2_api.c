@@ -1260,7 +1260,9 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
  * Initialization Mode too where the initialisation is that evaluation from the start values
  * (no initial equations): the initial unknowns are then the evaluation's unknowns, the states'
  * start values and the inputs its knowns.  Where the initialisation solves a problem of its
- * own, refused there with a message. */
+ * own, its own steps' derivatives (MODEL.directional_initial), whose knowns are the inputs and
+ * the states whose start is given (a start it computes is no known); refused with a message
+ * where model.c has none. */
 /* The seeds of model.c's directional function, all zero: one slot per Real and one more, the
  * time's (model.h: directional); NULL, with a message naming `function`, when out of memory. */
 static double *directional_seeds(ModelInstance *m, const char *function) {
@@ -1273,11 +1275,12 @@ static double *directional_seeds(ModelInstance *m, const char *function) {
  * relations keep the values the evaluation gave them (the derivative of the branch taken).
  * fmi2Error with a message naming `function` and `what` where model.c cannot form them. */
 static fmi2Status directional_result(ModelInstance *m, double *dv, const fmi2ValueReference *vr,
-                                     size_t n, fmi2Real *out, const char *function,
-                                     const char *what) {
+                                     size_t n, fmi2Real *out,
+                                     int (*propagate)(ModelInstance *m, double *dv),
+                                     const char *function, const char *what) {
     const EvaluationMode mode = m->mode;
     m->mode = MODE_CONTINUOUS;
-    const int failed = MODEL.directional(m, dv) != MODEL_OK;
+    const int failed = propagate(m, dv) != MODEL_OK;
     m->mode = mode;
     if (!failed)
         for (size_t k = 0; k < n; k++) out[k] = dv[vr[k]];
@@ -1298,12 +1301,15 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
           STATE_INITIALIZATION_MODE | STATE_EVENT_MODE | STATE_CONTINUOUS_TIME_MODE |
               STATE_STEP_COMPLETE | STATE_STEP_FAILED | STATE_TERMINATED,
           ANY_TYPE);
-    if (m->fmi_state == STATE_INITIALIZATION_MODE && MODEL.initial_equations) {
+    /* the initialisation's own derivatives, where it solves a problem of its own */
+    const int initial = m->fmi_state == STATE_INITIALIZATION_MODE && MODEL.initial_equations;
+    if (initial && !MODEL.directional_initial) {
         log_message(m, fmi2Error, LOG_STATUS_ERROR,
                     "fmi2GetDirectionalDerivative: not in Initialization Mode for this model: its "
                     "initial unknowns come from an initialisation problem of its own (initial "
                     "equations or fixed start values it solves for), whose derivatives the FMU "
-                    "does not provide; they are available after fmi2ExitInitializationMode");
+                    "does not provide%s; they are available after fmi2ExitInitializationMode",
+                    MODEL.directional ? " (it computes a parameter there)" : "");
         return fmi2Error;
     }
     if (!MODEL.directional) {
@@ -1331,6 +1337,13 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
                         vr < MODEL.n_reals ? ")" : "");
             return fmi2Error;
         }
+        if (initial && MODEL.real_calculated && MODEL.real_calculated[vr] == '1') {
+            log_message(m, fmi2Error, LOG_STATUS_ERROR,
+                        "fmi2GetDirectionalDerivative: %s is no known in Initialization Mode: "
+                        "the initialisation computes it (its start is no given value)",
+                        MODEL.real_names[vr]);
+            return fmi2Error;
+        }
         if (!isfinite(dvKnown[k])) {
             log_message(m, fmi2Error, LOG_STATUS_ERROR,
                         "fmi2GetDirectionalDerivative: the seed of %s is not finite",
@@ -1352,6 +1365,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
     if (!dv) return fmi2Error;
     for (size_t k = 0; k < nKnown; k++) dv[vKnown_ref[k]] += dvKnown[k]; /* the time's: 0 */
     return directional_result(m, dv, vUnknown_ref, nUnknown, dvUnknown,
+                              initial ? MODEL.directional_initial : MODEL.directional,
                               "fmi2GetDirectionalDerivative", "the directional derivatives");
 }
 
@@ -1591,8 +1605,8 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
         dv[MODEL.state_vrs[j]] = m->r[MODEL.derivative_vrs[j]];
     for (size_t j = 0; j < rt->n_inputs; j++) dv[rt->input_vrs[j]] = rt->input_slope[j];
     dv[MODEL.n_reals] = 1;
-    return directional_result(m, dv, vr, nvr, value, "fmi2GetRealOutputDerivatives",
-                              "the derivatives");
+    return directional_result(m, dv, vr, nvr, value, MODEL.directional,
+                              "fmi2GetRealOutputDerivatives", "the derivatives");
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,

@@ -10,6 +10,33 @@ package InitialisationTests "Fixed start values of variables that are not states
 y = 2, x would start at its default 0.</p></html>"));
   end FixedAlgebraic;
 
+  model SteadyStateOfInput "A lag started at its steady state by the initial equation der(x) = 0, beside a state with a given start"
+    parameter Real k = 3 "Gain";
+    input Real u(start = 2) "Input";
+    Real x "The lag's state: x(0) = u(0)";
+    Real w(start = 1, fixed = true) "A state with a given start";
+    output Real y "k x w";
+  equation
+    der(x) = u - x;
+    der(w) = -w;
+    y = k*x*w;
+  initial equation
+    der(x) = 0;
+    annotation(Documentation(info = "<html><p>At the initialization x = u: dx/du = 1, d der(x)/du = 0, dy/du = k w = 3, dy/dw = k x = 6 (u = 2, w = 1); after it, x is a state and dy/du = 0.</p></html>"));
+  end SteadyStateOfInput;
+
+  model StartOfParameters "A state whose start is computed from a parameter, beside an initial equation"
+    parameter Real p = 1.5 "Half the start of x";
+    Real x(start = 2*p, fixed = true) "x(0) = 2 p";
+    Real z "Started at its steady state z = x";
+  equation
+    der(x) = -x;
+    der(z) = x - z;
+  initial equation
+    der(z) = 0;
+    annotation(Documentation(info = "<html><p>x = 3 exp(-t); z(0) = 3.</p></html>"));
+  end StartOfParameters;
+
   model FixedAlgebraicWithInitialEquation "FixedAlgebraic with an initial equation of another state"
     Real x "The state";
     Real y(start = 2, fixed = true) "An alias of x: x(0) = 2";
