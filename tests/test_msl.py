@@ -563,7 +563,7 @@ def test_model_exchange_keeps_a_loop_on_its_piece_between_the_importers_steps(ms
     name = "Modelica.Electrical.Analog.Examples.OpAmps.SignalGenerator"
     fmu = msl_fmu(next(e for e in msl.find_examples([name]) if e.name == name))
     log = []
-    with pytest.raises(RuntimeError, match="right-hand side routine failed"):
+    with pytest.raises(RuntimeError, match="CVode error"):   # (in its RHS or its Jacobian)
         simulate_fmu(fmu, fmi_type="ModelExchange", stop_time=0.1, output_interval=1e-4,
                      relative_tolerance=1e-6, logger=lambda *args: log.append(args[-1].decode()))
     assert any(m.startswith("fmi2GetDerivatives: nonlinear block") and
