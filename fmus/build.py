@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from . import ir, settings
 from .analysis import differentiate, index_reduction, initialisation, solve, structure
 from .analysis.linear_blocks import mark_linear
+from .analysis.loop_relations import number_loop_relations
 from .analysis.structure import PARAMETERS, Role
 from .backend import codegen, model_description, package
 from .errors import ModelError, ModelWarning
@@ -78,6 +79,7 @@ def translate(path: str, model_name: str, libraries=()) -> Translation:
         init_steps = solve.solve_blocks(init_blocks, types, model.arrays, fixed)
     _check_parameters(model, roles)
     mark_linear(eval_steps + (init_steps or []), model.arrays)
+    model, loop_indicators = number_loop_relations(model, eval_steps, init_steps)
 
     slots = _value_references(model, roles)
     c = codegen.CModel(model, slots, model.arrays)
@@ -125,7 +127,7 @@ def translate(path: str, model_name: str, libraries=()) -> Translation:
             structure.derivative_name(s)) for s in roles.states),
         directional=directional,
         overwritten_starts=_overwritten_starts(model, roles, eval_steps + (init_steps or [])),
-        initial_directional=initial_directional))
+        initial_directional=initial_directional, loop_indicators=loop_indicators))
     # external objects are no FMU variables
     exported = {name: slot for name, slot in slots.items() if slot.type != ir.OBJECT}
     xml_without_guid = model_description.render(model, roles, exported, identifier, "{GUID}",

@@ -66,12 +66,16 @@ class Relation:
     """A comparison.  `event` is the index of its event indicator, or None inside noEvent,
     smooth, functions and when-free Integer comparisons that cannot cross continuously.
     `time_event` is the index of its time event instead when it compares `time` (lhs) with a
-    discrete-time expression (rhs): the runtime knows when it changes and steps to that time."""
+    discrete-time expression (rhs): the runtime knows when it changes and steps to that time.
+    `piece` numbers a relation of an algebraic loop, which solve_nonlinear can hold while it
+    solves the loop's pieces (analysis/loop_relations.py); such a relation's `event` is the
+    indicator only Model Exchange uses."""
     op: str  # < <= > >= == <>
     lhs: object
     rhs: object
     event: int | None = None
     time_event: int | None = None
+    piece: int | None = None
 
 
 @dataclass(frozen=True)

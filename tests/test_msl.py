@@ -387,18 +387,24 @@ def test_a_schmitt_trigger_switches_where_its_branch_ends(corpus_fmu):
     assert set(np.abs(r["v_out"])) == {15.0}
 
 
-@pytest.mark.xfail(strict=True, reason="open, and older than the pieces: in Model Exchange Newton "
-                   "from fmpy's CVode's trial points reaches the other limit's solution before the "
-                   "branch ends, and the oscillator switches early (14 V off at rtol 1e-6); a loop "
-                   "with several solutions needs event indicators on its relations there")
-def test_a_schmitt_trigger_in_model_exchange(corpus_fmu):
-    """The same oscillator in Model Exchange, against the same closed form."""
+def test_a_schmitt_trigger_in_model_exchange_switches_at_its_events(corpus_fmu):
+    """The same oscillator in Model Exchange: between events the loop's relations keep their
+    values, so its solution is a function of the states and fmpy's CVode stops where the
+    piece ends (the relations' event indicators); at that event the solution on the
+    relations' boundary gives way to the other piece's, the limit the output jumps to.
+    Before, Newton from CVode's trial points reached the other limit early: 14 V off, no
+    message; and with the events but the boundary's solution kept, the output ran past its
+    limit on the unstable branch.  Each jump at its closed-form time to 1 us, v_c to 1 mV."""
     from fmpy import simulate_fmu
     r = simulate_fmu(corpus_fmu("MslNeedsTests.RelaxationOscillator"), fmi_type="ModelExchange",
                      stop_time=0.2, output_interval=1e-4, relative_tolerance=1e-6,
                      output=["v_c", "v_out"])
-    expected, _ = relaxation_oscillator(r["time"])
-    np.testing.assert_allclose(r["v_c"], expected, rtol=0, atol=2e-3)
+    expected, switches = relaxation_oscillator(r["time"])
+    jumps = r["time"][1:][np.diff(np.sign(r["v_out"])) != 0]
+    assert len(jumps) == len(switches) == 18
+    np.testing.assert_allclose(jumps, switches, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(r["v_c"], expected, rtol=0, atol=1e-3)
+    assert np.max(np.abs(r["v_out"])) <= 15.0
 
 
 @pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
@@ -547,29 +553,6 @@ def test_an_example_known_to_pass_stays_inside_its_tube(name, mode, msl_fmu, tmp
     outcome = msl.run_mode(example, fmu, mode, msl.read_reference(example), str(tmp_path))
     assert outcome.status == "pass", f"{name} {mode.upper()}: {outcome.layer}: {outcome.message}"
     assert len(outcome.signals) == len(example.signals)
-
-
-@pytest.mark.slow
-@needs_msl
-def test_model_exchange_keeps_a_loop_on_its_piece_between_the_importers_steps(msl_fmu):
-    """OpAmps.SignalGenerator (a Schmitt trigger driving an integrator) in Model Exchange: the
-    block is not solved on another piece of its relations while fmpy's CVode evaluates trial
-    points, each of which would choose the Schmitt trigger's output anew; solved there, the
-    derivatives stopped being a function of the states and the output was 29.9 V off its
-    reference with no message.  It fails at the first switch instead, saying why.  (In
-    Co-Simulation the FMU's own integrator goes to the other piece between its accepted points,
-    and passes, conformance/msl_passing.txt.)"""
-    from fmpy import simulate_fmu
-    name = "Modelica.Electrical.Analog.Examples.OpAmps.SignalGenerator"
-    fmu = msl_fmu(next(e for e in msl.find_examples([name]) if e.name == name))
-    log = []
-    with pytest.raises(RuntimeError, match="CVode error"):   # (in its RHS or its Jacobian)
-        simulate_fmu(fmu, fmi_type="ModelExchange", stop_time=0.1, output_interval=1e-4,
-                     relative_tolerance=1e-6, logger=lambda *args: log.append(args[-1].decode()))
-    assert any(m.startswith("fmi2GetDerivatives: nonlinear block") and
-               "IdealizedOpAmpLimited.mo" in m and "in Model Exchange's continuous-time mode not "
-               "tried on the other pieces of its relations without an event" in m
-               for m in log), log
 
 
 # ---- the MSL's tables: external objects and external C functions (MLS 12.9) ---------------

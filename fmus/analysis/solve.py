@@ -38,6 +38,7 @@ class NonlinearBlock:
     inner: list          # Assignment
     residuals: list      # ir.Equation
     index: int = 0       # numbered by codegen
+    relations: tuple = (0, 0)   # (first, count) of its piece relations (loop_relations.py)
     linear: object = None
 
 

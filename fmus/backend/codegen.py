@@ -120,10 +120,6 @@ class CModel:
         self.slots = slots
         self.arrays = arrays
         self.linear_slots = {}        # a linear block's index -> its slot in solve_linear's cache
-        # a nonlinear block's index -> (first, count) of its relations without an event, which
-        # solve_nonlinear can hold (model.h: block_relation); counted while its residual prints
-        self.block_relations = {}
-        self._held = None             # the residual being printed: its relations so far
         self.used_functions: list = []
         self.c_sources: list = []   # the C files of the external functions it calls
         self._function_names = CNames()
@@ -246,14 +242,16 @@ class CModel:
         if isinstance(e, ir.Relation):
             if e.time_event is not None:   # time (lhs) against a discrete-time threshold
                 return f"time_{_C_RELATION[e.op]}(m, {e.time_event}, {x(e.lhs)}, {x(e.rhs)})"
+            op = {"==": "==", "<>": "!="}.get(e.op, e.op)
+            if e.piece is not None and e.event is not None:   # a loop's (loop_relations.py)
+                lhs, rhs = x(e.lhs), x(e.rhs)
+                difference = f"{lhs} - {rhs}" if op in (">", ">=") else f"{rhs} - {lhs}"
+                return (f"loop_relation(m, {e.piece}, {e.event}, {lhs} {op} {rhs}, "
+                        f"{difference}, fabs((double){lhs}) + fabs((double){rhs}))")
             if e.event is not None:
                 return f"rel_{_C_RELATION[e.op]}(m, {e.event}, {x(e.lhs)}, {x(e.rhs)})"
-            op = {"==": "==", "<>": "!="}.get(e.op, e.op)
-            if (self._held is not None and local_types is None and op in _C_RELATION
-                    and ir.REAL in (self.type_of(e.lhs), self.type_of(e.rhs))):
-                self._held.append(e)
-                k = sum(count for _, count in self.block_relations.values()) + len(self._held) - 1
-                return f"block_relation(m, {k}, {x(e.lhs)} {op} {x(e.rhs)})"
+            if e.piece is not None:
+                return f"block_relation(m, {e.piece}, {x(e.lhs)} {op} {x(e.rhs)})"
             return f"({x(e.lhs)} {op} {x(e.rhs)})"
         if isinstance(e, ir.Sample):
             return f"sample_tick(m, {e.index}, {x(e.start)}, {x(e.interval)})"
@@ -628,17 +626,11 @@ class CModel:
                  "    int bad_subscript = 0;"]
         for k, name in enumerate(block.tearing):
             lines.append(f"    {self.var(name)} = x[{k}];")
-        if block.linear is None:
-            self._held = []
         for a in block.inner:
             lines += self.assignment(a, "    ")
         for k, eq in enumerate(block.residuals):
             lines.append(f"    /* {eq.location}: {c_comment(eq.text)} */")
             lines.append(f"    res[{k}] = {self.expr(eq.residual)};")
-        if block.linear is None:
-            first = sum(count for _, count in self.block_relations.values())
-            self.block_relations[block.index] = (first, len(self._held))
-            self._held = None
         lines.append(_subscript_check("    ", f"{_kind(block)} block {block.index}"))
         lines += ["    return MODEL_OK;", "}"]
         return "\n".join(lines)
@@ -813,7 +805,7 @@ class CModel:
             solve = (f"solve_linear(m, {self.linear_slots[block.index]}, {c_string(description)}, {n}, x, names, "
                      f"residual_{block.index}, jacobian_{block.index})")
         else:
-            first, count = self.block_relations[block.index]
+            first, count = block.relations
             solve = (f"solve_nonlinear(m, {c_string(description)}, {n}, x, nominal, names, "
                      f"residual_{block.index}, {first}, {count})")
         return [f"{indent}{{   /* {_kind(block)} block {block.index}: {n} unknown(s), "
@@ -1073,6 +1065,7 @@ class ModelCode:
     directional: tuple = (None, None)
     overwritten_starts: set = frozenset()
     initial_directional: str | None = None   # CModel.initial_directional_function's C
+    loop_indicators: int | None = None   # the first indicator of a loop's relation, if any
 
 
 def print_model_c(c: CModel, guid: str, code: ModelCode) -> str:
@@ -1114,7 +1107,8 @@ def print_model_c(c: CModel, guid: str, code: ModelCode) -> str:
         + _initialize(guesses, init, start_checks, bool(assertions))
         + _model_function("fire_when_clauses", whens, "when-clauses", "MODEL_OK") + destroy
         + _model_definition(c, slots, guid, code, [len(b.tearing) for b in blocks],
-                            [len(b.tearing) for b in linear]))
+                            [len(b.tearing) for b in linear],
+                            sum(b.relations[1] for b in blocks)))
 
 
 def _preamble(c: CModel, slots: list, reduction, plan) -> list:
@@ -1217,11 +1211,12 @@ def _initialize(guesses: list, init, start_checks: list, assertions: bool) -> li
 
 
 def _model_definition(c: CModel, slots: list, guid: str, code: ModelCode, block_sizes: list,
-                      linear_sizes: list) -> list:
+                      linear_sizes: list, n_block_relations: int) -> list:
     """The tables of the model (value references of the states and derivatives, ranges, names
     and kinds of the slots, when-conditions, messages, assertions, the linear blocks' sizes by
     slot) and the ModelDefinition that hands them and the model's functions to the runtime
-    (runtime/model.h); block_sizes: the unknowns of every algebraic block."""
+    (runtime/model.h); block_sizes: the unknowns of every algebraic block; n_block_relations:
+    their piece relations (analysis/loop_relations.py)."""
     model = c.model
     solver_vrs, zero_columns, directional = code.solver_vrs, code.zero_columns, code.directional
     defs = []
@@ -1293,7 +1288,8 @@ def _model_definition(c: CModel, slots: list, guid: str, code: ModelCode, block_
             f".n_when_conditions = {len(model.when_conditions) + model.n_algorithm_conditions},",
             f"    .max_block_size = {max(block_sizes, default=0)},",
             f"    .n_linear_blocks = {len(linear_sizes)}, .linear_block_sizes = {linear_ref},",
-            f"    .n_block_relations = {sum(n for _, n in c.block_relations.values())},",
+            f"    .n_block_relations = {n_block_relations}, "
+            f".n_loop_indicators = {0 if code.loop_indicators is None else model.n_relations - code.loop_indicators},",
             f"    .n_time_events = {model.n_time_events}, .n_samples = {model.n_samples}, "
             f".n_delays = {model.n_delays},",
             f"    .initial_conditions = {initial_ref}, .uses_terminal = {int(uses_terminal)},",

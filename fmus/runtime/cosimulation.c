@@ -439,8 +439,11 @@ static void interpolate(Integrator *it, double t0, double t1, double t) {
 
 static int crossed(double a, double b) { return (a > 0) != (b > 0); }
 
+/* The indicators the integrator stops at: not those of the loops' relations (model.h). */
+#define STOPPING_INDICATORS (MODEL.n_event_indicators - MODEL.n_loop_indicators)
+
 static int any_crossed(const double *za, const double *zb) {
-    for (size_t k = 0; k < MODEL.n_event_indicators; k++)
+    for (size_t k = 0; k < STOPPING_INDICATORS; k++)
         if (crossed(za[k], zb[k])) return 1;
     return 0;
 }
@@ -462,7 +465,7 @@ static int locate_event(Integrator *it, double t0, double t1, double *t_event) {
         if (repeats >= 2) {
             tm = 0.5 * (ta + tb);
         } else {
-            for (size_t k = 0; k < nz; k++) /* earliest secant root */
+            for (size_t k = 0; k < STOPPING_INDICATORS; k++) /* earliest secant root */
                 if (crossed(za[k], zb[k])) tm = fmin(tm, ta + (tb - ta) * za[k] / (za[k] - zb[k]));
         }
         tm = fmin(fmax(tm, ta + 0.5 * tolerance), tb - 0.5 * tolerance);

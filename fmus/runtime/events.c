@@ -62,6 +62,16 @@ int rel_le(ModelInstance *m, size_t k, double lhs, double rhs) {
     return relation(m, k, rhs - lhs, lhs, rhs, lhs <= rhs);
 }
 
+int loop_relation(ModelInstance *m, size_t piece, size_t k, int value, double difference,
+                  double scale) {
+    RuntimeData *rt = RUNTIME(m);
+    rt->relation_difference[piece] = difference;
+    rt->relation_scale[piece] = scale;
+    if (m->held_relations[piece]) return m->held_relations[piece] - 1;
+    const int kept = relation(m, k, difference, difference, 0, value);
+    return m->type == fmi2ModelExchange && m->mode != MODE_EVENT ? kept : value;
+}
+
 int time_reached(double t, double T) {
     return t >= T - TIME_EVENT_TOLERANCE * fmax(1.0, fabs(T));
 }

@@ -312,7 +312,8 @@ static void allocate_blocks(ModelInstance *m) {
     rt->persistent_size = (3 * nr + nz + nx * nx + nt + 3 * ns + 2 * nd +
                            2 * nd * DELAY_CAPACITY + 3 * nu) * sizeof(double) +
                           (3 * ni + 3 * nb + nz + 2 * nc + 2 * nt + 3 * nd) * sizeof(int);
-    size_t scratch_size = (nn * (nn + 6) + linear_doubles + 14 * nx + nx * nx + 2 * nz + nr) *
+    size_t scratch_size = (nn * (nn + 6) + linear_doubles + 14 * nx + nx * nx + 2 * nz + nr +
+                           2 * MODEL.n_block_relations) *
                               sizeof(double) +
                           (nx + nn + linear_ints + nz + nt) * sizeof(int) +
                           (rt->n_checked + rt->n_discrete_reals + nu) *
@@ -383,6 +384,10 @@ static void allocate_blocks(ModelInstance *m) {
     rt->z0 = carve(&p, nz, sizeof(double));
     rt->z1 = carve(&p, nz, sizeof(double));
     rt->r_saved = carve(&p, nr, sizeof(double));
+    rt->relation_difference = carve(&p, MODEL.n_block_relations, sizeof(double));
+    rt->relation_scale = carve(&p, MODEL.n_block_relations, sizeof(double));
+    for (size_t k = 0; k < MODEL.n_block_relations; k++)
+        rt->relation_difference[k] = rt->relation_scale[k] = NAN;
     rt->pivots = carve(&p, nx, sizeof(int));
     rt->rel_saved = carve(&p, nz, sizeof(int));
     rt->time_value_saved = carve(&p, nt, sizeof(int));

@@ -19,7 +19,10 @@
  * NEWTON_NOISE_TOLERANCE: the residual is then at its rounding floor (an ill-conditioned block).
  *
  * Where Newton fails even so, the block is solved on each smooth piece of its residual
- * (solve_on_pieces), up to NEWTON_MAX_HELD_RELATIONS relations without an event.
+ * (solve_on_pieces), up to NEWTON_MAX_HELD_RELATIONS relations without an event.  At an event
+ * of Model Exchange, where those relations get the values they keep until the next one
+ * (events.c: loop_relation), a solution on their boundary gives way to one of another piece
+ * off it, if there is one: the boundary is where the piece the importer came on ended.
  *
  * Workspace (m->newton_work, n * (n + 6) doubles): Jacobian n*n, f, f_trial, dx, x_trial,
  * x_guess, x_best. */
@@ -35,6 +38,7 @@
 #define NEWTON_NOISE_TOLERANCE 1e-6
 #define CHORD_CONTRACTION 0.25
 #define NEWTON_MAX_HELD_RELATIONS 8
+#define RELATION_BOUNDARY 1e-8 /* |difference| <= this * (|lhs| + |rhs|): on the boundary */
 
 static double nominal_of(const double *nominal, size_t i) {
     return (nominal && nominal[i] != 0) ? fabs(nominal[i]) : 1.0;
@@ -214,16 +218,31 @@ static double scaled_distance(const double *x, const double *guess, const double
     return result;
 }
 
+/* Evaluates the block's residual at x afresh and returns whether one of its loop relations
+ * evaluated there (events.c: loop_relation) is on its boundary. */
+static int on_a_boundary(ModelInstance *m, size_t n, const double *x, ResidualFunction residual,
+                         size_t first_relation, size_t n_relations) {
+    RuntimeData *rt = RUNTIME(m);
+    for (size_t k = first_relation; k < first_relation + n_relations; k++)
+        rt->relation_difference[k] = NAN; /* (a relation in a branch not taken stays NaN) */
+    residual(m, x, m->newton_work + n * n);
+    for (size_t k = first_relation; k < first_relation + n_relations; k++)
+        if (fabs(rt->relation_difference[k]) <= RELATION_BOUNDARY * rt->relation_scale[k])
+            return 1;
+    return 0;
+}
+
 /* Newton failed from the guess: the block is tried on each smooth piece of its residual, with
  * its n_relations relations without an event held at each combination of values.  A piece's
  * solution counts only where Newton with the relations free converges from it (so it solves
  * the model's equations, on a piece that is consistent with it); of those, the one nearest the
  * guess is taken: where a circuit with hysteresis has several, the one it is closest to (and
  * where the guess's branch has ended, as when a Schmitt trigger switches, the only one).
+ * off_boundary: only a solution none of whose relations is on its boundary counts.
  * Returns MODEL_OK with x that solution and the model's variables at it, else MODEL_ERROR. */
 static int solve_on_pieces(ModelInstance *m, size_t n, double *x, const double *x_guess,
                            double *x_best, const double *nominal, ResidualFunction residual,
-                           size_t first_relation, size_t n_relations) {
+                           size_t first_relation, size_t n_relations, int off_boundary) {
     unsigned char *held = m->held_relations + first_relation;
     const char *reason;
     double norm, best = INFINITY;
@@ -234,7 +253,8 @@ static int solve_on_pieces(ModelInstance *m, size_t n, double *x, const double *
         int solved = newton(m, n, x, nominal, residual, &reason, &norm, &iterations);
         memset(held, 0, n_relations);
         if (solved != MODEL_OK ||
-            newton(m, n, x, nominal, residual, &reason, &norm, &iterations) != MODEL_OK)
+            newton(m, n, x, nominal, residual, &reason, &norm, &iterations) != MODEL_OK ||
+            (off_boundary && on_a_boundary(m, n, x, residual, first_relation, n_relations)))
             continue;
         double distance = scaled_distance(x, x_guess, nominal, n);
         if (distance < best) {
@@ -258,6 +278,12 @@ static int may_change_piece(const ModelInstance *m) {
     return !(m->type == fmi2ModelExchange && m->fmi_state == STATE_CONTINUOUS_TIME_MODE);
 }
 
+/* An event of Model Exchange after the initialisation, where the loops' relations take the
+ * values they keep until the next one (events.c: loop_relation). */
+static int at_an_importers_event(const ModelInstance *m) {
+    return m->type == fmi2ModelExchange && m->fmi_state == STATE_EVENT_MODE;
+}
+
 int solve_nonlinear(ModelInstance *m, const char *description, size_t n, double *x,
                     const double *nominal, const char *const *names, ResidualFunction residual,
                     size_t first_relation, size_t n_relations) {
@@ -268,12 +294,27 @@ int solve_nonlinear(ModelInstance *m, const char *description, size_t n, double 
     int iterations;
 
     memcpy(x_guess, x, n * sizeof(double));
-    if (newton(m, n, x, nominal, residual, &reason, &norm, &iterations) == MODEL_OK)
+    if (newton(m, n, x, nominal, residual, &reason, &norm, &iterations) == MODEL_OK) {
+        if (n_relations && n_relations <= NEWTON_MAX_HELD_RELATIONS &&
+            at_an_importers_event(m) &&
+            on_a_boundary(m, n, x, residual, first_relation, n_relations)) {
+            /* where the piece the integrator came on ends (a Schmitt trigger's fold), the
+             * solution there is on the boundary of its relations, and the one after it is
+             * another piece's: the importer would go on on the boundary's other side, the
+             * unstable branch, without an event to stop it (v_out past its limit) */
+            memcpy(x_guess, x, n * sizeof(double));
+            if (solve_on_pieces(m, n, x, x_guess, x_best, nominal, residual, first_relation,
+                                n_relations, 1) != MODEL_OK) {
+                memcpy(x, x_guess, n * sizeof(double));
+                residual(m, x, m->newton_work + n * n);
+            }
+        }
         return MODEL_OK;
+    }
     const int change = may_change_piece(m);
     int pieces = change && n_relations > 0 && n_relations <= NEWTON_MAX_HELD_RELATIONS;
     if (pieces && solve_on_pieces(m, n, x, x_guess, x_best, nominal, residual, first_relation,
-                                  n_relations) == MODEL_OK)
+                                  n_relations, 0) == MODEL_OK)
         return MODEL_OK;
     char why[300];
     snprintf(why, sizeof(why), "%s (residual norm %g after %d iterations)%s", reason, norm,

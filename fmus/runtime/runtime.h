@@ -117,6 +117,9 @@ typedef struct {
     int *rel_saved;              /* the relations before an event iteration */
     int *time_value_saved;       /* the time relations before an event iteration */
     int *newton_pivots;          /* row permutation of the Newton Jacobian (in newton_work) */
+    /* per loop relation (events.c: loop_relation): its difference at the last evaluation, and
+     * |lhs| + |rhs|, by which newton.c tells a solution on the relation's boundary */
+    double *relation_difference, *relation_scale;
     /* solve_linear's blocks, by slot: the last matrix A and its LU factors (2 n^2 doubles from
      * linear_offsets[slot]), their pivots (n ints from linear_pivot_offsets[slot]), and
      * whether they are there (linear_factored).  Derived data, not part of FMU states. */
