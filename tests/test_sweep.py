@@ -189,6 +189,24 @@ def test_ctrl_c_while_the_report_is_written_says_so_and_keeps_the_table(tmp_path
     assert len(read_table(os.path.join(out, "study", "cases.csv"))) == 2
 
 
+def test_ctrl_c_after_the_last_case_says_every_case_is_in_the_table(tmp_path, monkeypatch,
+                                                                   capsys):
+    """A Ctrl-C that the runner sees after its last case (nothing left to run): exit status
+    130 and that every case is in the table, the report not written (before: "interrupted: 2 of
+    2 cases ...; --resume runs the 0 others")."""
+    from cosim.sweep import __main__ as sweep_main
+    from cosim.sweep import runner
+    table = str(tmp_path / "results" / "study" / "cases.csv")
+    monkeypatch.setattr(runner, "run_study", lambda *args, **kwargs: runner.Outcome(
+        table=table, total=2, ok=2, interrupted=True))
+    path = write_study(str(tmp_path), 'systems = ["at"]\n[factors]\n'
+                                      '"vehicle.chassis.m" = [2400.0, 3400.0]\n')
+    assert sweep_main.main([path, "--out", str(tmp_path / "results"), "--quiet"]) == 130
+    said = capsys.readouterr().err
+    assert f"interrupted after the last case: all 2 cases are in {table}; run the study again " \
+           "with --resume to write the report" in said and "the 0 others" not in said
+
+
 def test_a_case_that_breaks_a_physical_law_is_implausible_with_its_figures(tmp_path):
     # at 0.5 s macro steps the coupling gives the body more energy than the engine gave
     scenario = scenarios.load(write_study(str(tmp_path), "") and os.path.join(str(tmp_path), "short.toml"))

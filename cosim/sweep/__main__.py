@@ -87,6 +87,11 @@ def main(argv=None, prog="python -m cosim.sweep") -> int:
               file=sys.stderr)
     if outcome.skipped:
         print(f"{outcome.skipped} cases were already in the table", file=sys.stderr)
+    if outcome.interrupted and not outcome.not_run:   # after the last case, before the report
+        print(f"interrupted after the last case: all {outcome.total} cases are in "
+              f"{outcome.table}; run the study again with --resume to write the report",
+              file=sys.stderr)
+        return 130
     if outcome.interrupted or outcome.not_run:
         why = "interrupted" if outcome.interrupted else f"{outcome.lost} cases lost (the cluster went away)"
         print(f"{why}: {outcome.ok + outcome.failed + outcome.skipped} of {outcome.total} cases in "
