@@ -89,6 +89,9 @@ def translate(path: str, model_name: str, libraries=()) -> Translation:
     leaves = list(solve.leaves(eval_steps + (init_steps or [])))
     for k, step in enumerate(s for s in leaves if isinstance(s, solve.NonlinearBlock)):
         step.index = k + 1
+    for k, step in enumerate(s for s in leaves if isinstance(s, solve.NonlinearBlock)
+                             and s.linear is not None):
+        step.slot = k
     for k, step in enumerate(_mixed_blocks(eval_steps + (init_steps or []))):
         step.index = k + 1
     guesses = [(n, v.start) for n, v in model.variables.items()

@@ -39,6 +39,7 @@ class NonlinearBlock:
     residuals: list      # ir.Equation
     index: int = 0       # numbered by codegen
     relations: tuple = (0, 0)   # (first, count) of its piece relations (loop_relations.py)
+    slot: int = 0        # a linear block's slot in solve_linear's cache, numbered by build
     linear: object = None
 
 

@@ -119,7 +119,6 @@ class CModel:
         self.model = model
         self.slots = slots
         self.arrays = arrays
-        self.linear_slots = {}        # a linear block's index -> its slot in solve_linear's cache
         self.used_functions: list = []
         self.c_sources: list = []   # the C files of the external functions it calls
         self._function_names = CNames()
@@ -802,7 +801,7 @@ class CModel:
         names = ", ".join(c_string(v) for v in block.tearing)
         guess = ", ".join(self.var(v) for v in block.tearing)
         if block.linear is not None:
-            solve = (f"solve_linear(m, {self.linear_slots[block.index]}, {c_string(description)}, {n}, x, names, "
+            solve = (f"solve_linear(m, {block.slot}, {c_string(description)}, {n}, x, names, "
                      f"residual_{block.index}, jacobian_{block.index})")
         else:
             first, count = block.relations
@@ -1076,7 +1075,6 @@ def print_model_c(c: CModel, guid: str, code: ModelCode) -> str:
     blocks = [b for b in leaves(code.eval_steps + (code.init_steps or []))
               if isinstance(b, NonlinearBlock)]
     linear = [b for b in blocks if b.linear is not None]
-    c.linear_slots = {b.index: k for k, b in enumerate(linear)}
     # What calls Modelica functions is printed first: the functions it used are collected on
     # the way (c.used_functions) and printed before it in the file.
     residuals = [c.residual_function(b) for b in blocks] + [
