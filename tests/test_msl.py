@@ -491,10 +491,12 @@ def test_pre_of_a_boolean_from_an_initial_equation(corpus_fmu, interface, pre_y_
 @pytest.mark.slow
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
 @pytest.mark.parametrize("model", ["IdealDiodeHalfWave", "RootsOfTheInputsSize",
-                                   "OutputSizedByAParameter"])
+                                   "OutputSizedByAParameter", "RelaxationOscillator"])
 def test_the_c_these_constructs_take_is_clean_under_valgrind(corpus_fmu, model, tmp_path):
-    """The mixed block's loop, the outputs sized by the inputs (VLAs sized in the accessors)
-    and the element loops of whole-vector assignments: no memory error, no leak."""
+    """The mixed block's loop, the outputs sized by the inputs (VLAs sized in the accessors),
+    the element loops of whole-vector assignments and a loop solved on its pieces (Newton's
+    workspace holds the guess and the best piece's root beside the Jacobian): no memory
+    error, no leak."""
     from test_standards import check_under_valgrind
     check_under_valgrind(corpus_fmu(f"MslNeedsTests.{model}"), tmp_path)
 
