@@ -215,3 +215,70 @@ def test_a_parameter_bound_to_an_external_object_is_computed_by_the_initialisati
 def test_a_file_without_external_objects_is_given_as_it_is():
     from fmus.frontend import object_parameters
     assert object_parameters.rewrite("Friction.mo", OBJECT_CLASS, {"Other"}) == (OBJECT_CLASS, [])
+
+
+RETURNING = '''within Lib;
+package Vectors
+  function firstTrue "Modelica.Math.BooleanVectors.firstTrueIndex's body"
+    input Boolean b[:];
+    output Integer index;
+  algorithm
+    index := 0;
+    for i in 1:size(b, 1) loop
+      if b[i] then
+        index := i;
+        return;
+      end if;
+    end for;
+  end firstTrue;
+  function returnsThenMore "a statement after the loop: left as it is"
+    input Boolean b[:];
+    output Integer index;
+  algorithm
+    index := 0;
+    for i in 1:size(b, 1) loop
+      if b[i] then
+        index := i;
+        return;
+      end if;
+    end for;
+    index := index + 1;
+  end returnsThenMore;
+end Vectors;
+'''
+
+
+def test_a_return_that_leaves_a_loop_is_given_to_rumoca_as_a_flag():
+    """nested_returns.rewrite: firstTrueIndex's shape (the loop last, its body ending with an
+    if whose branch ends with the return) has the return written as a flag that the loop's
+    later iterations test, every line where it was; another shape is left alone."""
+    from fmus.frontend import nested_returns
+    text, names = nested_returns.rewrite("Vectors.mo", RETURNING)
+    assert names == ["Lib.Vectors.firstTrue"]
+    assert text.count("\n") == RETURNING.count("\n")
+    lines, before = text.splitlines(), RETURNING.splitlines()
+    assert lines[5] == "  protected Boolean fmus_returned = false; algorithm"
+    assert lines[7] == "    for i in 1:size(b, 1) loop if not fmus_returned then"
+    assert lines[10] == "        fmus_returned := true;"
+    assert lines[12] == "    end if; end for;"
+    assert [k for k, (a, b) in enumerate(zip(lines, before)) if a != b] == [5, 7, 10, 12]
+
+
+@pytest.mark.slow
+def test_a_librarys_function_that_returns_from_a_loop_builds(library):
+    """rumoca 0.10.2 refuses the return inside the loop (the MSL's firstTrueIndex, which
+    Blocks.Examples.RealNetwork1 calls); the build gives it the library's copy with the return
+    as a flag, and the function's values are the first true element's index."""
+    _write(str(library / "lib"), {"Lib/Vectors.mo": RETURNING.split("  function returnsThenMore")[0]
+                                  + "end Vectors;\n"})
+    _write(str(library / "user"), {"First.mo": (
+        "model First\n  Integer k = Lib.Vectors.firstTrue({time > 0.5, time > 0.2, false});\n"
+        "end First;\n")})
+    fmu = str(library / "First.fmu")
+    assert main(["build", str(library / "user" / "First.mo"), "First", "-o", fmu,
+                 "--library", str(library / "lib")]) == 0
+    from fmpy import simulate_fmu
+    r = simulate_fmu(fmu, stop_time=1.0, output_interval=0.1, output=["k"])
+    expected = {0.0: 0, 0.1: 0, 0.3: 2, 0.4: 2, 0.6: 1, 0.9: 1}
+    for t, k in expected.items():
+        assert r["k"][int(round(t / 0.1))] == k, (t, r)

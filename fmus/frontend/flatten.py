@@ -23,7 +23,7 @@ import rumoca
 
 from .. import ir, settings
 from ..errors import ModelError, ModelWarning
-from . import classes, modifiers, object_parameters
+from . import classes, modifiers, nested_returns, object_parameters
 from . import libraries as libraries_module
 from .nodes import (
     Sources,
@@ -225,12 +225,14 @@ def _rumoca_with_libraries(path: str, model_name: str, files: list, original,
     given = subset_files + ([] if inside is not None else source_files)
     texts = _object_parameters_rewritten(subset_files, universe)
     cache = libraries_module.ParseCache(cache_dir)
-    key = cache.key(f"{rumoca.version()} {object_parameters.VERSION}", model_name, path,
+    key = cache.key(f"{rumoca.version()} {object_parameters.VERSION} {nested_returns.VERSION}",
+                    model_name, path,
                     {f: infos[f][0] for f in given if f in infos})
     kept = cache.get(key)
     if kept is not None:
         flat, named, padded, rewritten = kept
         used = {f: texts[f] for f in rewritten if f in texts}
+        used.update(_nested_returns_rewritten([f for f in rewritten if f not in texts], {}))
         sources = []
         for fid, name in named:
             try:
@@ -247,20 +249,52 @@ def _rumoca_with_libraries(path: str, model_name: str, files: list, original,
         try:
             load_path = subset.copied(path) if inside is not None else path
             return _rumoca(load_path, model_name, files, original, subset.roots, subset,
-                           may_rewrite=bool(texts) and not rewritten)
+                           may_rewrite=bool(texts) and "objects" not in tried)
         finally:
             subset.remove()
-    used = {}
+    used, tried = {}, set()
     try:
-        try:
-            flat, sources, padded = on_copy({})
-        except _Miscounted:
-            used = texts
-            flat, sources, padded = on_copy(used)
+        while True:   # the copy as it is, then with what rumoca's failure asks for rewritten
+            try:
+                flat, sources, padded = on_copy(used)
+                break
+            except _Miscounted:   # (raised only before the objects' rewrite: may_rewrite)
+                tried.add("objects")
+                used = {**used, **texts}
+            except ModelError as exc:
+                returns = (_nested_returns_rewritten(subset_files, used)
+                           if _NESTED_RETURN in str(exc) and "returns" not in tried else {})
+                if not returns:
+                    raise
+                tried.add("returns")
+                used = {**used, **returns}
     except _SubsetFailed:
         return _rumoca(path, model_name, files, original, library_roots) + ({},)
     cache.put(key, flat, [(fid, name) for fid, name, _ in sources], padded, sorted(used))
     return flat, sources, padded, used
+
+
+# rumoca 0.10.2's message for a return inside a loop (fmus.frontend.nested_returns)
+_NESTED_RETURN = "a non-guarded nested return"
+
+
+def _nested_returns_rewritten(files: list, texts: dict) -> dict:
+    """{path: text} of the library files among `files` (as in texts where given) with a
+    function whose loop returns, as rumoca is given them (fmus.frontend.nested_returns)."""
+    rewritten = {}
+    for path in files:
+        text = texts.get(path)
+        if text is None:
+            try:
+                with open(path, encoding="utf-8", errors="replace") as f:
+                    text = f.read()
+            except OSError:
+                continue
+        if "return" in text:
+            new, names = nested_returns.rewrite(path, text)
+            if names:
+                rewritten[path] = new
+    return rewritten
 
 
 def _object_parameters_rewritten(files: list, universe) -> dict:
