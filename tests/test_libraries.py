@@ -217,9 +217,7 @@ def test_a_file_without_external_objects_is_given_as_it_is():
     assert object_parameters.rewrite("Friction.mo", OBJECT_CLASS, {"Other"}) == (OBJECT_CLASS, [])
 
 
-RETURNING = '''within Lib;
-package Vectors
-  function firstTrue "Modelica.Math.BooleanVectors.firstTrueIndex's body"
+FIRST_TRUE = '''  function firstTrue "Modelica.Math.BooleanVectors.firstTrueIndex's body"
     input Boolean b[:];
     output Integer index;
   algorithm
@@ -231,21 +229,11 @@ package Vectors
       end if;
     end for;
   end firstTrue;
-  function returnsThenMore "a statement after the loop: left as it is"
-    input Boolean b[:];
-    output Integer index;
-  algorithm
-    index := 0;
-    for i in 1:size(b, 1) loop
-      if b[i] then
-        index := i;
-        return;
-      end if;
-    end for;
-    index := index + 1;
-  end returnsThenMore;
-end Vectors;
 '''
+# the same with a statement after the loop: left as it is
+THEN_MORE = FIRST_TRUE.replace("firstTrue", "returnsThenMore").replace(
+    "    end for;\n", "    end for;\n    index := index + 1;\n")
+RETURNING = "within Lib;\npackage Vectors\n" + FIRST_TRUE + THEN_MORE + "end Vectors;\n"
 
 
 def test_a_return_that_leaves_a_loop_is_given_to_rumoca_as_a_flag():
@@ -269,7 +257,7 @@ def test_a_librarys_function_that_returns_from_a_loop_builds(library):
     """rumoca 0.10.2 refuses the return inside the loop (the MSL's firstTrueIndex, which
     Blocks.Examples.RealNetwork1 calls); the build gives it the library's copy with the return
     as a flag, and the function's values are the first true element's index."""
-    _write(str(library / "lib"), {"Lib/Vectors.mo": RETURNING.split("  function returnsThenMore")[0]
+    _write(str(library / "lib"), {"Lib/Vectors.mo": "within Lib;\npackage Vectors\n" + FIRST_TRUE
                                   + "end Vectors;\n"})
     _write(str(library / "user"), {"First.mo": (
         "model First\n  Integer k = Lib.Vectors.firstTrue({time > 0.5, time > 0.2, false});\n"

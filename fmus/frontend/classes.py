@@ -14,6 +14,8 @@ import os
 import re
 from dataclasses import dataclass
 
+from .source_index import read_source
+
 _TOKENS = re.compile(r"//[^\n]*|/\*.*?\*/|\"(?:\\.|[^\"\\])*\"|'(?:\\.|[^'\\])*'|[A-Za-z_]\w*|\S",
                      re.S)
 _KINDS = {"model", "block", "connector", "function", "package", "record", "type", "class",
@@ -51,10 +53,8 @@ def read_classes(files: list) -> dict:
     """{full name: ClassInfo} of the classes the files define (unreadable files are skipped)."""
     found = {}
     for file in files:
-        try:
-            with open(file, encoding="utf-8", errors="replace") as f:
-                text = f.read()
-        except OSError:
+        text = read_source(file)
+        if text is None:
             continue
         for info in _classes_in(text, file):
             found.setdefault(info.name, info)

@@ -28,7 +28,7 @@ from . import libraries as libraries_module
 from .nodes import (
     Sources,
 )
-from .source_index import SourceIndex
+from .source_index import SourceIndex, read_source
 from .translator import Translator
 
 
@@ -283,14 +283,8 @@ def _nested_returns_rewritten(files: list, texts: dict) -> dict:
     function whose loop returns, as rumoca is given them (fmus.frontend.nested_returns)."""
     rewritten = {}
     for path in files:
-        text = texts.get(path)
-        if text is None:
-            try:
-                with open(path, encoding="utf-8", errors="replace") as f:
-                    text = f.read()
-            except OSError:
-                continue
-        if "return" in text:
+        text = texts.get(path) or read_source(path)
+        if text is not None and "return" in text:
             new, names = nested_returns.rewrite(path, text)
             if names:
                 rewritten[path] = new
@@ -304,12 +298,8 @@ def _object_parameters_rewritten(files: list, universe) -> dict:
                if "ExternalObject" in bases}
     texts = {}
     for path in files if objects else ():
-        try:
-            with open(path, encoding="utf-8", errors="replace") as f:
-                text = f.read()
-        except OSError:
-            continue
-        if any(name in text for name in objects):
+        text = read_source(path)
+        if text is not None and any(name in text for name in objects):
             rewritten, names = object_parameters.rewrite(path, text, objects)
             if names:
                 texts[path] = rewritten

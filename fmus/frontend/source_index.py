@@ -64,6 +64,16 @@ class ClassInfo:
         return self.text.count("\n", 0, token.start) + 1
 
 
+def read_source(path: str) -> str | None:
+    """The text of a Modelica file (bytes that are no UTF-8 replaced), or None where it cannot
+    be read."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            return f.read()
+    except OSError:
+        return None
+
+
 def tokenize(text: str) -> list:
     tokens = []
     for match in _TOKEN.finditer(text):
@@ -105,11 +115,9 @@ class SourceIndex:
         if given is not None:
             self._index(path, given)
             return
-        try:
-            with open(path, encoding="utf-8", errors="replace") as f:
-                self._index(path, f.read())
-        except OSError:
-            return
+        text = read_source(path)
+        if text is not None:
+            self._index(path, text)
 
     def _read_all(self):
         for path in list(self._unread):
