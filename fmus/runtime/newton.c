@@ -270,10 +270,10 @@ static int solve_on_pieces(ModelInstance *m, size_t n, double *x, const double *
 }
 
 /* Whether a block may be solved on another piece of its relations than Newton from the guess
- * reaches: not between the steps of an importer's integrator in Model Exchange, whose trial
- * points would each choose a piece, so that the derivatives would stop being a function of the
- * states (OpAmps.SignalGenerator: 29.9 V off with fmpy's CVode, and no message); there the
- * block fails at its branch's end, as an error. */
+ * reaches: not between the steps of an importer's integrator in Model Exchange, where the
+ * relations keep the piece of the last event (events.c: loop_relation) and the trial points
+ * would each choose another (before the events, OpAmps.SignalGenerator was 29.9 V off with
+ * fmpy's CVode, and no message); there the block fails, as an error. */
 static int may_change_piece(const ModelInstance *m) {
     return !(m->type == fmi2ModelExchange && m->fmi_state == STATE_CONTINUOUS_TIME_MODE);
 }
