@@ -364,6 +364,18 @@ def relaxation_oscillator(t, v0=-10.0, limit=15.0, threshold=7.5 - 15 / 15000, t
     return v, first + half * np.arange(int((t[-1] - first) // half) + 1)
 
 
+def oscillator_run(corpus_fmu, interface):
+    """MslNeedsTests.RelaxationOscillator from 0 to 0.2 s at rtol 1e-6 in `interface`: (the
+    result, v_c's closed form at its times, the closed-form switching times, the times where
+    v_out changes sign)."""
+    from fmpy import simulate_fmu
+    r = simulate_fmu(corpus_fmu("MslNeedsTests.RelaxationOscillator"), fmi_type=interface,
+                     stop_time=0.2, output_interval=1e-4, relative_tolerance=1e-6,
+                     output=["v_c", "v_out"])
+    expected, switches = relaxation_oscillator(r["time"])
+    return r, expected, switches, r["time"][1:][np.diff(np.sign(r["v_out"])) != 0]
+
+
 def test_a_schmitt_trigger_switches_where_its_branch_ends(corpus_fmu):
     """Electrical.Analog's Schmitt triggers and multivibrator (IdealizedOpAmpLimited with
     positive feedback): where the capacitor reaches the threshold, the output's branch of the
@@ -375,12 +387,7 @@ def test_a_schmitt_trigger_switches_where_its_branch_ends(corpus_fmu):
     before, the integrator stopped at the first switch.  Every switch shows in the output
     interval that holds its closed-form time; v_c is within 2 mV of its closed form, the switch
     being found within the integrator's step (no event: noEvent) at its 2250 V/s slope."""
-    from fmpy import simulate_fmu
-    r = simulate_fmu(corpus_fmu("MslNeedsTests.RelaxationOscillator"), fmi_type="CoSimulation",
-                     stop_time=0.2, output_interval=1e-4, relative_tolerance=1e-6,
-                     output=["v_c", "v_out"])
-    expected, switches = relaxation_oscillator(r["time"])
-    flips = r["time"][1:][np.diff(np.sign(r["v_out"])) != 0]
+    r, expected, switches, flips = oscillator_run(corpus_fmu, "CoSimulation")
     assert len(flips) == len(switches) == 18
     assert np.all((flips - switches >= 0) & (flips - switches < 1e-4 + 1e-12))
     np.testing.assert_allclose(r["v_c"], expected, rtol=0, atol=2e-3)
@@ -395,12 +402,7 @@ def test_a_schmitt_trigger_in_model_exchange_switches_at_its_events(corpus_fmu):
     Before, Newton from CVode's trial points reached the other limit early: 14 V off, no
     message; and with the events but the boundary's solution kept, the output ran past its
     limit on the unstable branch.  Each jump at its closed-form time to 1 us, v_c to 1 mV."""
-    from fmpy import simulate_fmu
-    r = simulate_fmu(corpus_fmu("MslNeedsTests.RelaxationOscillator"), fmi_type="ModelExchange",
-                     stop_time=0.2, output_interval=1e-4, relative_tolerance=1e-6,
-                     output=["v_c", "v_out"])
-    expected, switches = relaxation_oscillator(r["time"])
-    jumps = r["time"][1:][np.diff(np.sign(r["v_out"])) != 0]
+    r, expected, switches, jumps = oscillator_run(corpus_fmu, "ModelExchange")
     assert len(jumps) == len(switches) == 18
     np.testing.assert_allclose(jumps, switches, rtol=0, atol=1e-6)
     np.testing.assert_allclose(r["v_c"], expected, rtol=0, atol=1e-3)
