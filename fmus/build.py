@@ -79,7 +79,7 @@ def translate(path: str, model_name: str, libraries=()) -> Translation:
         init_steps = solve.solve_blocks(init_blocks, types, model.arrays, fixed)
     _check_parameters(model, roles)
     mark_linear(eval_steps + (init_steps or []), model.arrays)
-    model, loop_indicators = number_loop_relations(model, eval_steps, init_steps)
+    model, n_loop_indicators = number_loop_relations(model, eval_steps, init_steps)
 
     slots = _value_references(model, roles)
     c = codegen.CModel(model, slots, model.arrays)
@@ -130,7 +130,7 @@ def translate(path: str, model_name: str, libraries=()) -> Translation:
             structure.derivative_name(s)) for s in roles.states),
         directional=directional,
         overwritten_starts=_overwritten_starts(model, roles, eval_steps + (init_steps or [])),
-        initial_directional=initial_directional, loop_indicators=loop_indicators))
+        initial_directional=initial_directional, n_loop_indicators=n_loop_indicators))
     # external objects are no FMU variables
     exported = {name: slot for name, slot in slots.items() if slot.type != ir.OBJECT}
     xml_without_guid = model_description.render(model, roles, exported, identifier, "{GUID}",

@@ -7,7 +7,7 @@ solve_nonlinear holds the block's relations at each combination of values and so
 smooth pieces (runtime/newton.c).  In the evaluation's blocks each also gets an event
 indicator, after the model's own relations, which only Model Exchange uses: there, between
 events, the relation keeps the value the last event gave it (runtime/events.c:
-loop_relation), so that the loop is solved on one piece and its solution is a function of the
+loop_gt ...), so that the loop is solved on one piece and its solution is a function of the
 states, time and inputs, and the importer's integrator stops where the piece ends.  Without
 it, where the loop has several solutions (a Schmitt trigger's two limits), the one an
 evaluation found depended on the importer's trial points before it (fmpy's CVode on
@@ -23,8 +23,8 @@ _ORDERED = ("<", "<=", ">", ">=")
 
 
 def number_loop_relations(model: ir.FlatModel, eval_steps: list, init_steps: list | None):
-    """(model, first): the model with the event indicators of the evaluation's loop relations
-    counted after its own, which start at `first`; sets each nonlinear block's `relations`
+    """(model, count): the model with the event indicators of the evaluation's loop relations,
+    `count` of them, counted after its own; sets each nonlinear block's `relations`
     (first, count) and rewrites its relations without an event with their piece number (and,
     in eval_steps, their event indicator)."""
     pieces, events = 0, model.n_relations
@@ -37,7 +37,7 @@ def number_loop_relations(model: ir.FlatModel, eval_steps: list, init_steps: lis
             seen.add(id(block))
             first = pieces
 
-            def number(e, with_events=with_events):
+            def number(e, with_events=with_events):   # (with_events bound per pass)
                 nonlocal pieces, events
                 if not (isinstance(e, ir.Relation) and e.event is None and e.time_event is None
                         and e.op in _ORDERED and (_continuous(e.lhs, model)
@@ -53,7 +53,7 @@ def number_loop_relations(model: ir.FlatModel, eval_steps: list, init_steps: lis
             block.residuals = [replace(eq, residual=_rewrite(eq.residual, number))
                                for eq in block.residuals]
             block.relations = (first, pieces - first)
-    return replace(model, n_relations=events), model.n_relations
+    return replace(model, n_relations=events), events - model.n_relations
 
 
 def _continuous(e, model: ir.FlatModel) -> bool:

@@ -241,14 +241,12 @@ class CModel:
         if isinstance(e, ir.Relation):
             if e.time_event is not None:   # time (lhs) against a discrete-time threshold
                 return f"time_{_C_RELATION[e.op]}(m, {e.time_event}, {x(e.lhs)}, {x(e.rhs)})"
-            op = {"==": "==", "<>": "!="}.get(e.op, e.op)
             if e.piece is not None and e.event is not None:   # a loop's (loop_relations.py)
-                lhs, rhs = x(e.lhs), x(e.rhs)
-                difference = f"{lhs} - {rhs}" if op in (">", ">=") else f"{rhs} - {lhs}"
-                return (f"loop_relation(m, {e.piece}, {e.event}, {lhs} {op} {rhs}, "
-                        f"{difference}, fabs((double){lhs}) + fabs((double){rhs}))")
+                return (f"loop_{_C_RELATION[e.op]}(m, {e.piece}, {e.event}, {x(e.lhs)}, "
+                        f"{x(e.rhs)})")
             if e.event is not None:
                 return f"rel_{_C_RELATION[e.op]}(m, {e.event}, {x(e.lhs)}, {x(e.rhs)})"
+            op = {"==": "==", "<>": "!="}.get(e.op, e.op)
             if e.piece is not None:
                 return f"block_relation(m, {e.piece}, {x(e.lhs)} {op} {x(e.rhs)})"
             return f"({x(e.lhs)} {op} {x(e.rhs)})"
@@ -569,14 +567,14 @@ class CModel:
         c_type = _C_TYPE[self.type_of(ir.Local(st.target), local_types)]
         first, by, last = (self._local_names((id(st), part), f"{var}_{part}")
                            for part in ("first", "step", "last"))
-        try:   # a step known at translation
-            sign = ir.evaluate(step, {})
+        try:   # a step known at translation (0 is tested at run time, below)
+            sign = ir.evaluate(step, {}) or None
         except (KeyError, TypeError, ArithmeticError):
             sign = None
         test = (f"{var} <= {last}" if sign is not None and sign > 0 else
                 f"{var} >= {last}" if sign is not None and sign < 0 else
                 f"({by} > 0 ? {var} <= {last} : {var} >= {last})")
-        zero = [] if sign is not None else [   # (of one known at translation, rumoca says)
+        zero = [] if sign is not None else [
             f"{indent}    if ({by} == 0) {{",
             f"{indent}        model_log_error(m, \"function %s: the range of {c_comment(st.target)} "
             f"has the step 0 at t = %.17g\", {c_string(self._function_name)}, m->time);",
@@ -1064,7 +1062,7 @@ class ModelCode:
     directional: tuple = (None, None)
     overwritten_starts: set = frozenset()
     initial_directional: str | None = None   # CModel.initial_directional_function's C
-    loop_indicators: int | None = None   # the first indicator of a loop's relation, if any
+    n_loop_indicators: int = 0   # the last indicators, of the loops' relations (loop_relations.py)
 
 
 def print_model_c(c: CModel, guid: str, code: ModelCode) -> str:
@@ -1287,7 +1285,7 @@ def _model_definition(c: CModel, slots: list, guid: str, code: ModelCode, block_
             f"    .max_block_size = {max(block_sizes, default=0)},",
             f"    .n_linear_blocks = {len(linear_sizes)}, .linear_block_sizes = {linear_ref},",
             f"    .n_block_relations = {n_block_relations}, "
-            f".n_loop_indicators = {0 if code.loop_indicators is None else model.n_relations - code.loop_indicators},",
+            f".n_loop_indicators = {code.n_loop_indicators},",
             f"    .n_time_events = {model.n_time_events}, .n_samples = {model.n_samples}, "
             f".n_delays = {model.n_delays},",
             f"    .initial_conditions = {initial_ref}, .uses_terminal = {int(uses_terminal)},",

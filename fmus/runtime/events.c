@@ -62,14 +62,31 @@ int rel_le(ModelInstance *m, size_t k, double lhs, double rhs) {
     return relation(m, k, rhs - lhs, lhs, rhs, lhs <= rhs);
 }
 
-int loop_relation(ModelInstance *m, size_t piece, size_t k, int value, double difference,
-                  double scale) {
+/* loop_gt ... (model.h): difference > 0 where the relation holds */
+static int loop_relation(ModelInstance *m, size_t piece, size_t k, double difference, double lhs,
+                         double rhs, int value) {
     RuntimeData *rt = RUNTIME(m);
     rt->relation_difference[piece] = difference;
-    rt->relation_scale[piece] = scale;
+    rt->relation_scale[piece] = fabs(lhs) + fabs(rhs);
     if (m->held_relations[piece]) return m->held_relations[piece] - 1;
-    const int kept = relation(m, k, difference, difference, 0, value);
+    const int kept = relation(m, k, difference, lhs, rhs, value);
     return m->type == fmi2ModelExchange && m->mode != MODE_EVENT ? kept : value;
+}
+
+int loop_gt(ModelInstance *m, size_t piece, size_t k, double lhs, double rhs) {
+    return loop_relation(m, piece, k, lhs - rhs, lhs, rhs, lhs > rhs);
+}
+
+int loop_ge(ModelInstance *m, size_t piece, size_t k, double lhs, double rhs) {
+    return loop_relation(m, piece, k, lhs - rhs, lhs, rhs, lhs >= rhs);
+}
+
+int loop_lt(ModelInstance *m, size_t piece, size_t k, double lhs, double rhs) {
+    return loop_relation(m, piece, k, rhs - lhs, lhs, rhs, lhs < rhs);
+}
+
+int loop_le(ModelInstance *m, size_t piece, size_t k, double lhs, double rhs) {
+    return loop_relation(m, piece, k, rhs - lhs, lhs, rhs, lhs <= rhs);
 }
 
 int time_reached(double t, double T) {

@@ -386,8 +386,6 @@ static void allocate_blocks(ModelInstance *m) {
     rt->r_saved = carve(&p, nr, sizeof(double));
     rt->relation_difference = carve(&p, MODEL.n_block_relations, sizeof(double));
     rt->relation_scale = carve(&p, MODEL.n_block_relations, sizeof(double));
-    for (size_t k = 0; k < MODEL.n_block_relations; k++)
-        rt->relation_difference[k] = rt->relation_scale[k] = NAN;
     rt->pivots = carve(&p, nx, sizeof(int));
     rt->rel_saved = carve(&p, nz, sizeof(int));
     rt->time_value_saved = carve(&p, nt, sizeof(int));

@@ -63,7 +63,7 @@ typedef struct {
     size_t n_block_relations;         /* relations without an event in nonlinear blocks */
     /* The last n_loop_indicators event indicators are those of the evaluation's loop relations
      * (a nonlinear block's relations without an event): Model Exchange's only, where between
-     * events they keep their value (loop_relation); Co-Simulation's integrator does not stop at
+     * events they keep their value (loop_gt ...); Co-Simulation's integrator does not stop at
      * them. */
     size_t n_loop_indicators;
     /* Time events: relations of time with a discrete-time threshold (time_ge ...), samples
@@ -242,19 +242,20 @@ void request_terminate(ModelInstance *m, size_t k);
 
 /* A relation without an event (noEvent, smooth) in the residual of a nonlinear block, number
  * k of MODEL.n_block_relations: its value, or the value solve_nonlinear holds it at (in the
- * initialisation's blocks; the evaluation's are loop_relation's). */
+ * initialisation's blocks; the evaluation's are loop_gt's ...). */
 static inline int block_relation(const ModelInstance *m, size_t k, int value) {
     return m->held_relations[k] ? m->held_relations[k] - 1 : value;
 }
 
 /* A relation of the evaluation's nonlinear block (noEvent, smooth), piece relation `piece`,
- * event indicator k (one of the last MODEL.n_loop_indicators), with its value and its
- * difference (> 0 where it holds): the value solve_nonlinear holds it at, else in Model
- * Exchange between events the value the last event gave it, else its value (noEvent: the
- * Co-Simulation integrator does not stop at it).  The indicator is the difference; scale is
- * |lhs| + |rhs|. */
-int loop_relation(ModelInstance *m, size_t piece, size_t k, int value, double difference,
-                  double scale);
+ * event indicator k (one of the last MODEL.n_loop_indicators): the value solve_nonlinear holds
+ * it at, else in Model Exchange between events the value the last event gave it, else its
+ * value (noEvent: the Co-Simulation integrator does not stop at it).  Its indicator is the
+ * difference of its sides, as rel_gt's. */
+int loop_gt(ModelInstance *m, size_t piece, size_t k, double lhs, double rhs);
+int loop_ge(ModelInstance *m, size_t piece, size_t k, double lhs, double rhs);
+int loop_lt(ModelInstance *m, size_t piece, size_t k, double lhs, double rhs);
+int loop_le(ModelInstance *m, size_t piece, size_t k, double lhs, double rhs);
 
 /* Residual of a nonlinear block: writes the n unknowns x into the model's variables, evaluates
  * whatever the block computes explicitly from them, and writes n residuals. */

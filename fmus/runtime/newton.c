@@ -21,7 +21,7 @@
  * Where Newton fails even so, the block is solved on each smooth piece of its residual
  * (solve_on_pieces), up to NEWTON_MAX_HELD_RELATIONS relations without an event.  At an event
  * of Model Exchange, where those relations get the values they keep until the next one
- * (events.c: loop_relation), a solution on their boundary gives way to one of another piece
+ * (events.c: loop_gt ...), a solution on their boundary gives way to one of another piece
  * off it, if there is one: the boundary is where the piece the importer came on ended.
  *
  * Workspace (m->newton_work, n * (n + 6) doubles): Jacobian n*n, f, f_trial, dx, x_trial,
@@ -219,7 +219,7 @@ static double scaled_distance(const double *x, const double *guess, const double
 }
 
 /* Evaluates the block's residual at x afresh and returns whether one of its loop relations
- * evaluated there (events.c: loop_relation) is on its boundary. */
+ * evaluated there (events.c: loop_gt ...) is on its boundary. */
 static int on_a_boundary(ModelInstance *m, size_t n, const double *x, ResidualFunction residual,
                          size_t first_relation, size_t n_relations) {
     RuntimeData *rt = RUNTIME(m);
@@ -271,7 +271,7 @@ static int solve_on_pieces(ModelInstance *m, size_t n, double *x, const double *
 
 /* Whether a block may be solved on another piece of its relations than Newton from the guess
  * reaches: not between the steps of an importer's integrator in Model Exchange, where the
- * relations keep the piece of the last event (events.c: loop_relation) and the trial points
+ * relations keep the piece of the last event (events.c: loop_gt ...) and the trial points
  * would each choose another (before the events, OpAmps.SignalGenerator was 29.9 V off with
  * fmpy's CVode, and no message); there the block fails, as an error. */
 static int may_change_piece(const ModelInstance *m) {
@@ -279,7 +279,7 @@ static int may_change_piece(const ModelInstance *m) {
 }
 
 /* An event of Model Exchange after the initialisation, where the loops' relations take the
- * values they keep until the next one (events.c: loop_relation). */
+ * values they keep until the next one (events.c: loop_gt ...). */
 static int at_an_importers_event(const ModelInstance *m) {
     return m->type == fmi2ModelExchange && m->fmi_state == STATE_EVENT_MODE;
 }

@@ -117,7 +117,7 @@ typedef struct {
     int *rel_saved;              /* the relations before an event iteration */
     int *time_value_saved;       /* the time relations before an event iteration */
     int *newton_pivots;          /* row permutation of the Newton Jacobian (in newton_work) */
-    /* per loop relation (events.c: loop_relation): its difference at the last evaluation, and
+    /* per loop relation (events.c: loop_gt ...): its difference at the last evaluation, and
      * |lhs| + |rhs|, by which newton.c tells a solution on the relation's boundary */
     double *relation_difference, *relation_scale;
     /* solve_linear's blocks, by slot: the last matrix A and its LU factors (2 n^2 doubles from
