@@ -208,16 +208,6 @@ failed:
     return MODEL_ERROR;
 }
 
-/* Distance of x from the guess, scaled as the corrections are. */
-static double scaled_distance(const double *x, const double *guess, const double *nominal,
-                              size_t n) {
-    double result = 0;
-    for (size_t i = 0; i < n; i++)
-        result = fmax(result, fabs(x[i] - guess[i]) /
-                                  fmax(fabs(guess[i]), nominal_of(nominal, i)));
-    return result;
-}
-
 /* Evaluates the block's residual at x afresh and returns whether one of its loop relations
  * evaluated there (events.c: loop_gt ...) is on its boundary. */
 static int on_a_boundary(ModelInstance *m, size_t n, const double *x, ResidualFunction residual,
@@ -256,7 +246,9 @@ static int solve_on_pieces(ModelInstance *m, size_t n, double *x, const double *
             newton(m, n, x, nominal, residual, &reason, &norm, &iterations) != MODEL_OK ||
             (off_boundary && on_a_boundary(m, n, x, residual, first_relation, n_relations)))
             continue;
-        double distance = scaled_distance(x, x_guess, nominal, n);
+        double *dx = m->newton_work + n * n + 2 * n; /* (free after newton()) */
+        for (size_t i = 0; i < n; i++) dx[i] = x[i] - x_guess[i];
+        double distance = scaled_norm(dx, x_guess, nominal, n); /* scaled as corrections are */
         if (distance < best) {
             best = distance;
             memcpy(x_best, x, n * sizeof(double));
