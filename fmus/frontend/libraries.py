@@ -38,6 +38,8 @@ import shutil
 import tempfile
 from dataclasses import dataclass, field
 
+from .source_index import code_version
+
 _SKIP = re.compile(r'//[^\n]*|/\*.*?\*/|"(?:\\.|[^"\\])*"', re.S)
 _TOKEN = re.compile(r"[A-Za-z_]\w*|'(?:\\.|[^'\\])*'|[.;=*{]")
 _NAME = re.compile(r"[A-Za-z_']")
@@ -51,8 +53,7 @@ _KEYWORDS = set("""algorithm and annotation block break class connect connector 
     pure record redeclare replaceable return stream then true type when while within""".split())
 _TYPE_PREFIXES = {"input", "output", "flow", "stream", "discrete", "parameter", "constant"}
 # The index of what files define and mention is kept per version of this module's code.
-with open(__file__, "rb") as _own:
-    _INDEX_VERSION = hashlib.sha256(_own.read()).hexdigest()[:16]
+_INDEX_VERSION = code_version(__file__)
 
 
 @dataclass

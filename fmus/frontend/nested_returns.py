@@ -19,13 +19,10 @@ follows the loop.  Any other shape is left as it is (and rumoca's message stands
 """
 from __future__ import annotations
 
-import hashlib
-
-from .source_index import SourceIndex
+from .source_index import SourceIndex, code_version
 
 # The parse cache's key covers this module's code: a changed rewrite is a new flat model.
-with open(__file__, "rb") as _own:
-    VERSION = hashlib.sha256(_own.read()).hexdigest()[:16]
+VERSION = code_version(__file__)
 
 FLAG = "fmus_returned"
 _COMPOUND = {"for", "while", "if", "when", "return", "break", "end", "elseif", "else", "then",

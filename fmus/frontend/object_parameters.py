@@ -23,14 +23,11 @@ rewritten; anything else is left as it is (and rumoca's message stands).
 """
 from __future__ import annotations
 
-import hashlib
-
 from .modifiers import _PREFIXES, _SECTIONS
-from .source_index import SourceIndex, _closing, _statement_end
+from .source_index import SourceIndex, _closing, _statement_end, code_version
 
 # The parse cache's key covers this module's code: a changed rewrite is a new flat model.
-with open(__file__, "rb") as _own:
-    VERSION = hashlib.sha256(_own.read()).hexdigest()[:16]
+VERSION = code_version(__file__)
 
 
 def rewrite(path: str, text: str, object_classes: set) -> tuple[str, list]:

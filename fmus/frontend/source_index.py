@@ -8,6 +8,7 @@ error messages name a variable without a place; this module tokenizes the files 
 """
 from __future__ import annotations
 
+import hashlib
 import os
 import re
 from dataclasses import dataclass, field
@@ -62,6 +63,13 @@ class ClassInfo:
 
     def line(self, token: Token) -> int:
         return self.text.count("\n", 0, token.start) + 1
+
+
+def code_version(module_file: str) -> str:
+    """A short hash of a Python module's own source (its __file__): a parse cache's key part that
+    changes whenever the module that rewrote or indexed the cached text changes."""
+    with open(module_file, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()[:16]
 
 
 def read_source(path: str) -> str | None:
