@@ -56,6 +56,13 @@ def parse_arguments(argv, prog="python -m cosim.sweep"):
     return args
 
 
+def _no_report(when: str, outcome) -> int:
+    """Says that a Ctrl-C `when` left every case in the table and no report; returns 130."""
+    print(f"interrupted {when}: all {outcome.total} cases are in {outcome.table}; run the study "
+          "again with --resume to write the report", file=sys.stderr)
+    return 130
+
+
 def main(argv=None, prog="python -m cosim.sweep") -> int:
     args = parse_arguments(argv, prog)
     from .runner import ClusterError, run_study
@@ -88,10 +95,7 @@ def main(argv=None, prog="python -m cosim.sweep") -> int:
     if outcome.skipped:
         print(f"{outcome.skipped} cases were already in the table", file=sys.stderr)
     if outcome.interrupted and not outcome.not_run:   # after the last case, before the report
-        print(f"interrupted after the last case: all {outcome.total} cases are in "
-              f"{outcome.table}; run the study again with --resume to write the report",
-              file=sys.stderr)
-        return 130
+        return _no_report("after the last case", outcome)
     if outcome.interrupted or outcome.not_run:
         why = "interrupted" if outcome.interrupted else f"{outcome.lost} cases lost (the cluster went away)"
         print(f"{why}: {outcome.ok + outcome.failed + outcome.skipped} of {outcome.total} cases in "
@@ -105,10 +109,7 @@ def main(argv=None, prog="python -m cosim.sweep") -> int:
             print(f"error: {exc}", file=sys.stderr)
             return 2
     except KeyboardInterrupt:
-        print(f"interrupted while writing the report: all {outcome.total} cases are in "
-              f"{outcome.table}; run the study again with --resume to write the report",
-              file=sys.stderr)
-        return 130
+        return _no_report("while writing the report", outcome)
     failed = sum(r["status"] != "ok" for r in outcome.rows)
     implausible = sum(r["status"] == "implausible" for r in outcome.rows)
     print(f"{study.name}: {len(outcome.rows)} cases in {outcome.table}"
