@@ -11,7 +11,7 @@ import uuid
 import warnings
 from dataclasses import dataclass
 
-from . import ir, settings
+from . import filesystem, ir, settings
 from .analysis import differentiate, index_reduction, initialisation, solve, structure
 from .analysis.linear_blocks import mark_linear
 from .analysis.loop_relations import number_loop_relations
@@ -205,7 +205,7 @@ def input_files(path: str, libraries=()) -> list:
     a .mo file and the .mo files beside it, and the .mo files of the library folders."""
     found = [f for root in libraries_module.roots(libraries) for f in libraries_module.modelica_files(root)]
     if os.path.isdir(path):
-        return [os.path.join(d, f) for d, _, names in os.walk(path) for f in names] + found
+        return filesystem.files_under(path) + found
     return (classes.source_files(path) if os.path.exists(path) else []) + found
 
 

@@ -20,16 +20,11 @@ from contextlib import contextmanager
 
 import rumoca
 
-from . import build, settings
+from . import build, filesystem, settings
 from .backend import package
 from .errors import ModelWarning
 
 _EXPORTER = os.path.dirname(os.path.abspath(__file__))
-
-
-def _files_under(folder: str, suffixes: tuple) -> list:
-    return sorted(os.path.join(d, f) for d, _, names in os.walk(folder) for f in names
-                  if f.endswith(suffixes))
 
 
 def _key(path: str, model_name: str, compile_binary: bool, libraries=(),
@@ -41,8 +36,7 @@ def _key(path: str, model_name: str, compile_binary: bool, libraries=(),
 
     def add_file(name):
         add(name)
-        with open(name, "rb") as f:
-            digest.update(f.read() + b"\0")
+        add(filesystem.digest(name))
 
     add(model_name)
     add(f"compile_binary={compile_binary}")
@@ -54,13 +48,13 @@ def _key(path: str, model_name: str, compile_binary: bool, libraries=(),
         add_file(name)
     for folder in filter(None, os.environ.get("MODELICAPATH", "").split(os.pathsep)):
         add(os.path.abspath(folder))
-        for name in _files_under(folder, (".mo", ".order")):
+        for name in filesystem.files_under(folder, (".mo", ".order")):
             add_file(name)
     for folder in libraries:   # --library folders (MODELICAPATH's are above, as before)
         add(os.path.abspath(folder))
-        for name in _files_under(folder, (".mo", ".order")):
+        for name in filesystem.files_under(folder, (".mo", ".order")):
             add_file(name)
-    for name in _files_under(_EXPORTER, (".py", ".c", ".h")):
+    for name in filesystem.files_under(_EXPORTER, (".py", ".c", ".h")):
         add_file(name)
     return digest.hexdigest()[:32]
 

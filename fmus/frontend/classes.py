@@ -14,6 +14,7 @@ import os
 import re
 from dataclasses import dataclass
 
+from .. import filesystem
 from .source_index import read_source
 
 _TOKENS = re.compile(r"//[^\n]*|/\*.*?\*/|\"(?:\\.|[^\"\\])*\"|'(?:\\.|[^'\\])*'|[A-Za-z_]\w*|\S",
@@ -42,8 +43,7 @@ def source_files(path: str) -> list:
     """The .mo files rumoca reads for `path`: every .mo file of a package directory (at any
     depth), or a .mo file and the .mo files beside it."""
     if os.path.isdir(path):
-        return sorted(os.path.join(d, f) for d, _, names in os.walk(path) for f in names
-                      if f.endswith(".mo"))
+        return filesystem.files_under(path, (".mo",))
     directory = os.path.dirname(os.path.abspath(path))
     return sorted({os.path.abspath(path)} | {os.path.join(directory, f) for f in os.listdir(directory)
                                             if f.endswith(".mo")})

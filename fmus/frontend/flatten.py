@@ -21,7 +21,7 @@ import warnings
 
 import rumoca
 
-from .. import ir, settings
+from .. import filesystem, ir, settings
 from ..errors import ModelError, ModelWarning
 from . import classes, modifiers, nested_returns, object_parameters
 from . import libraries as libraries_module
@@ -209,7 +209,7 @@ def _rumoca_with_libraries(path: str, model_name: str, files: list, original,
     if cache_dir:
         os.makedirs(cache_dir, exist_ok=True)
     library_files = [f for root in library_roots for f in libraries_module.modelica_files(root)]
-    source_files = [os.path.realpath(f) for f in files]
+    source_files = filesystem.real_paths(files)
     infos = libraries_module.read_files(sorted(set(source_files) | set(library_files)), cache_dir)
     universe = libraries_module.Universe(infos)
     inside = libraries_module.package_root(path, library_roots)

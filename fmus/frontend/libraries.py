@@ -38,6 +38,7 @@ import shutil
 import tempfile
 from dataclasses import dataclass, field
 
+from .. import filesystem
 from .source_index import code_version
 
 _SKIP = re.compile(r'//[^\n]*|/\*.*?\*/|"(?:\\.|[^"\\])*"', re.S)
@@ -175,8 +176,7 @@ def roots(libraries=()) -> list:
 
 def modelica_files(folder: str) -> list:
     """The .mo files under folder, sorted."""
-    return sorted(os.path.join(d, f) for d, _, names in os.walk(folder) for f in names
-                  if f.endswith(".mo"))
+    return filesystem.files_under(folder, (".mo",))
 
 
 def package_root(path: str, library_roots: list) -> str | None:
@@ -193,6 +193,20 @@ def package_root(path: str, library_roots: list) -> str | None:
 
 # ---- what each file defines and mentions ----------------------------------------------------
 
+# The index file's content as this process last read or wrote it: path -> (its modification
+# time, size and inode then, the index); a build in the same process reads it again only if
+# another process has replaced it since.
+_loaded_indexes: dict = {}
+
+
+def _stamp(path: str):
+    try:
+        state = os.stat(path)
+    except OSError:
+        return None
+    return state.st_mtime_ns, state.st_size, state.st_ino
+
+
 class _FileIndex:
     """FileInfo by the SHA-256 of a file's bytes, kept in the cache folder across builds (a
     file whose content changed is simply read again)."""
@@ -200,12 +214,19 @@ class _FileIndex:
     def __init__(self, cache_dir: str | None):
         self.path = os.path.join(cache_dir, f"files-v{_INDEX_VERSION}.pickle") if cache_dir else None
         self.known, self.added = {}, 0
-        if self.path and os.path.exists(self.path):
-            try:
-                with open(self.path, "rb") as f:
-                    self.known = pickle.load(f)
-            except (OSError, EOFError, pickle.UnpicklingError, AttributeError, ValueError):
-                self.known = {}
+        stamp = _stamp(self.path) if self.path else None
+        if stamp is None:
+            return
+        loaded = _loaded_indexes.get(self.path)
+        if loaded is not None and loaded[0] == stamp:
+            self.known = loaded[1]
+            return
+        try:
+            with open(self.path, "rb") as f:
+                self.known = pickle.load(f)
+        except (OSError, EOFError, pickle.UnpicklingError, AttributeError, ValueError):
+            self.known = {}
+        _loaded_indexes[self.path] = (stamp, self.known)
 
     def info(self, digest: str, data: bytes) -> FileInfo:
         if digest not in self.known:
@@ -221,6 +242,7 @@ class _FileIndex:
             with open(partial, "wb") as f:
                 pickle.dump(self.known, f, protocol=pickle.HIGHEST_PROTOCOL)
             os.replace(partial, self.path)
+            _loaded_indexes[self.path] = (_stamp(self.path), self.known)
         except OSError:
             with contextlib.suppress(OSError):
                 os.remove(partial)
@@ -232,12 +254,15 @@ def read_files(paths: list, cache_dir: str | None) -> dict:
     found = {}
     for path in paths:
         try:
-            with open(path, "rb") as f:
-                data = f.read()
+            digest = filesystem.digest(path)
+            if digest not in index.known:   # read and scanned only if new
+                with open(path, "rb") as f:
+                    data = f.read()
+                digest = filesystem.digest(path, data)
+                index.info(digest, data)
         except OSError:
             continue
-        digest = hashlib.sha256(data).hexdigest()
-        found[path] = (digest, index.info(digest, data))
+        found[path] = (digest, index.known[digest])
     index.save()
     return found
 

@@ -8,10 +8,13 @@ error messages name a variable without a place; this module tokenizes the files 
 """
 from __future__ import annotations
 
+import collections
 import hashlib
 import os
 import re
 from dataclasses import dataclass, field
+
+from .. import filesystem
 
 # One token a match, the white space before it skipped; group 1: a comment (dropped), then
 # string, identifier, number and operator.
@@ -43,7 +46,7 @@ class ClassInfo:
     name: str
     path: str
     text: str
-    tokens: list
+    tokens: tuple
     keyword: int         # index of the class keyword (model, type, ...)
     first: int
     last: int
@@ -82,12 +85,31 @@ def read_source(path: str) -> str | None:
         return None
 
 
-def tokenize(text: str) -> list:
-    tokens = []
-    for match in _TOKEN.finditer(text):
-        group = match.lastindex
-        if group is not None and group > 1:
-            tokens.append(Token(_KINDS[group], match.group(group), match.start(group)))
+# The tokens of the texts tokenized last, up to _TOKENIZED_LIMIT characters of text: the builds
+# in one process (a test run, an MSL survey) index the same library files again and again, a
+# third of a build's time on the MSL before.
+_tokenized: collections.OrderedDict = collections.OrderedDict()   # text -> its tokens
+_TOKENIZED_LIMIT = 4_000_000
+_tokenized_characters = 0
+
+
+def tokenize(text: str) -> tuple:
+    """The tokens of a Modelica text (comments dropped), in order; the same tuple for the same
+    text while it is among the last tokenized (the tuple and its tokens are not to be changed)."""
+    global _tokenized_characters
+    kept = _tokenized.get(text)
+    if kept is not None:
+        _tokenized.move_to_end(text)
+        return kept
+    tokens = tuple(Token(_KINDS[match.lastindex], match.group(match.lastindex),
+                         match.start(match.lastindex))
+                   for match in _TOKEN.finditer(text)
+                   if match.lastindex is not None and match.lastindex > 1)
+    _tokenized[text] = tokens
+    _tokenized_characters += len(text)
+    while _tokenized_characters > _TOKENIZED_LIMIT and len(_tokenized) > 1:
+        oldest, _ = _tokenized.popitem(last=False)
+        _tokenized_characters -= len(oldest)
     return tokens
 
 
@@ -111,8 +133,7 @@ class SourceIndex:
         `path` (texts as for SourceIndex()).  Files that cannot be read are left out."""
         if os.path.basename(path) == "package.mo":
             root = os.path.dirname(path)
-            return cls(sorted(os.path.join(d, f) for d, _, names in os.walk(root)
-                              for f in names if f.endswith(".mo")), root, texts)
+            return cls(filesystem.files_under(root, (".mo",)), root, texts)
         return cls([path], texts=texts)
 
     def _read(self, path: str):
