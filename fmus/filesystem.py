@@ -4,12 +4,13 @@ A build of a model on the MSL lists the library's folders five times (its input 
 files rumoca reads, the library index, the source index, the FMU cache's key: 1 100
 directories, 4 400 files) and hashes its 2 500 .mo files (21 MB) twice; a test run or an MSL
 survey builds many models in one process.  Listings and digests are kept here and reused only
-while what they were taken from is unchanged: a listing while no directory of its tree has a
-new modification time, a digest while its file has the same modification time, size and
-inode.  File systems' time stamps are coarse (a file rewritten in the same tick as its last
-read keeps its time stamp), so only what had settled for SETTLED_S before it was read is kept:
-a file a test or an editor has just written is read again each time, as git treats a "racily
-clean" file.
+while what they were taken from is unchanged: a listing while every directory of its tree has
+the same stamp, a digest while its file has (the stamp: modification and status-change times,
+size, inode; the status-change time moves with every write and every change of the other
+times, and no program can set it, so a copy that keeps the times, `cp -a`, is seen too).  File
+systems' time stamps are coarse (a file rewritten in the same tick as its last read keeps its
+time stamps), so only what had settled for SETTLED_S before it was read is kept: a file a test
+or an editor has just written is read again each time, as git treats a "racily clean" file.
 """
 from __future__ import annotations
 
@@ -19,17 +20,21 @@ import time
 
 SETTLED_S = 2.0
 
-_listings: dict = {}   # (folder as given, cwd) -> (sorted paths, [(directory, mtime_ns)])
-_digests: dict = {}    # path -> ((mtime_ns, size, inode), sha256 hex digest)
+_listings: dict = {}   # (folder as given, cwd) -> (sorted paths, [(directory, stamp)])
+_digests: dict = {}    # path -> (stamp, sha256 hex digest)
 
 
-def _settled(mtime_ns: int, read_at: float) -> bool:
-    return mtime_ns < (read_at - SETTLED_S) * 1e9
+def _stamp(state: os.stat_result) -> tuple:
+    return state.st_mtime_ns, state.st_ctime_ns, state.st_size, state.st_ino
 
 
-def _mtime_ns(path: str) -> int | None:
+def _settled(state: os.stat_result, read_at: float) -> bool:
+    return max(state.st_mtime_ns, state.st_ctime_ns) < (read_at - SETTLED_S) * 1e9
+
+
+def _stat(path: str) -> os.stat_result | None:
     try:
-        return os.stat(path).st_mtime_ns
+        return os.stat(path)
     except OSError:
         return None
 
@@ -37,16 +42,17 @@ def _mtime_ns(path: str) -> int | None:
 def _all_files(folder: str) -> list:
     key = (folder, None if os.path.isabs(folder) else os.getcwd())
     kept = _listings.get(key)
-    if kept is not None and all(_mtime_ns(d) == m for d, m in kept[1]):
+    if kept is not None and all((state := _stat(d)) is not None and _stamp(state) == stamp
+                                for d, stamp in kept[1]):
         return kept[0]
     read_at = time.time()
-    files, directories = [], []
+    files, states = [], []
     for directory, _, names in os.walk(folder):
-        directories.append((directory, _mtime_ns(directory)))
+        states.append((directory, _stat(directory)))
         files += [os.path.join(directory, name) for name in names]
     files.sort()
-    if directories and all(m is not None and _settled(m, read_at) for _, m in directories):
-        _listings[key] = (files, directories)
+    if states and all(state is not None and _settled(state, read_at) for _, state in states):
+        _listings[key] = (files, [(d, _stamp(state)) for d, state in states])
     else:
         _listings.pop(key, None)
     return files
@@ -79,7 +85,7 @@ def digest(path: str, data: bytes | None = None) -> str:
     OSError where the file cannot be read."""
     read_at = time.time()
     state = os.stat(path)
-    stamp = (state.st_mtime_ns, state.st_size, state.st_ino)
+    stamp = _stamp(state)
     kept = _digests.get(path)
     if kept is not None and kept[0] == stamp:
         return kept[1]
@@ -87,7 +93,7 @@ def digest(path: str, data: bytes | None = None) -> str:
         with open(path, "rb") as f:
             data = f.read()
     found = hashlib.sha256(data).hexdigest()
-    if _settled(state.st_mtime_ns, read_at) and len(data) == state.st_size:
+    if _settled(state, read_at) and len(data) == state.st_size:
         _digests[path] = (stamp, found)
     else:
         _digests.pop(path, None)
