@@ -798,7 +798,7 @@ CORPUS = [
     "MslNeedsTests.OutputSizedByAParameter", "MslNeedsTests.IdealDiodeHalfWave",
     "ExtrapolationTests.Ramp", "ExtrapolationTests.NotInTime",
     "InitialisationTests.SteadyStateOfInput", "InitialisationTests.StartOfParameters",
-    "MslNeedsTests.RelaxationOscillator", "MslNeedsTests.NoPieceSolves",
+    "MslNeedsTests.RelaxationOscillator", "MslNeedsTests.NoPieceSolves", "MslNeedsTests.BusSignals",
 ]
 
 

@@ -210,6 +210,38 @@ def test_index_reduction_inlines_a_function_whose_input_is_an_array(corpus_fmu, 
 
 
 @pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_a_bus_signal_that_no_one_puts_on_the_bus_is_not_present(corpus_fmu, interface):
+    """Blocks.Examples.BusUsage's bus: an expandable connector declares signals, of which the
+    model puts only some on it (MLS 9.1.3: the others are only potentially present, so not
+    present; rumoca kept them as unknowns no equation determines, and the model was refused as
+    not balanced).  Sender's bus, connected to the model's, carries speed = 2 t and torque = 3;
+    unused is on neither bus, and what reads the buses gets the signals: x = t^2, y = 6."""
+    from fmpy import read_model_description, simulate_fmu
+    fmu = corpus_fmu("MslNeedsTests.BusSignals")
+    names = {v.name for v in read_model_description(fmu).modelVariables}
+    assert {"bus.speed", "bus.torque", "sender.bus.speed", "sender.bus.torque"} <= names
+    assert not {"bus.unused", "sender.bus.unused"} & names
+    r = simulate_fmu(fmu, fmi_type=interface, stop_time=1.0, output_interval=0.1,
+                     relative_tolerance=1e-8, output=["x", "y", "bus.speed", "bus.torque"])
+    t = r["time"]
+    np.testing.assert_allclose(r["bus.speed"], 2 * t, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(r["bus.torque"], 3.0)
+    np.testing.assert_array_equal(r["y"], 6.0)
+    np.testing.assert_allclose(r["x"], t ** 2, rtol=0, atol=1e-7)
+
+
+@pytest.mark.parametrize("model,message", [
+    # read, but no connect() puts it on the bus: MLS 9.1.3 makes that an error
+    ("BusSignalUsedButNotPut", "is not balanced"),
+    # put on a bus that does not declare it: MLS 9.1.3 adds it, rumoca 0.10.2 does not
+    ("BusSignalNotDeclared", "declare the signal in the expandable connector")])
+def test_a_bus_signal_the_model_cannot_have_is_refused(model, message):
+    from fmus.build import translate
+    with pytest.raises(ModelError, match=message):
+        translate(os.path.join(MODELS, "MslNeedsTests.mo"), f"MslNeedsTests.{model}")
+
+
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
 def test_function_outputs_sized_by_the_inputs_sizes(corpus_fmu, interface):
     """Blocks.Continuous.Internal.Filter.roots.lowPass (the Filter examples): outputs declared
     `cr[size(cr_in, 1)]`, and whole-vector assignments `cr := f_cut*cr_in` in the function

@@ -325,6 +325,8 @@ def _refuse_external_object(path: str, model_name: str, error, original):
 _PAD = "fmus_balance_padding"
 
 # What rumoca 0.10.2's messages mean for a model author, and how to write the model instead.
+_UNDECLARED_SIGNAL = ("(MLS 9.1.3 adds the signal to the connector; rumoca does not): declare the "
+                      "signal in the expandable connector")
 _RUMOCA_LIMITS = [
     ("der(...) must have exactly one resolved variable-reference operand",
      "der() of an expression: rumoca accepts der() of a variable only; introduce a variable "
@@ -348,6 +350,13 @@ _RUMOCA_LIMITS = [
     ("an array algorithm requires",
      "an algorithm section that assigns an array: rumoca accepts scalar assignments there; "
      "move it into a function with an array output"),
+    ("selected redeclare class has no such member",
+     "besides a redeclaration's own error, this is how it refuses a connect() inside a "
+     "component that puts a signal on an expandable connector that does not declare it "
+     f"{_UNDECLARED_SIGNAL}"),
+    ("requires unsupported member augmentation",
+     f"a connect() that puts a signal on an expandable connector that does not declare it "
+     f"{_UNDECLARED_SIGNAL}"),
     ("event-generating relation in a structured equation",
      "a relation that generates events inside a for-equation: rumoca rejects it; wrap it in "
      "noEvent() if it needs no event, or write the loop's equations one by one"),

@@ -28,6 +28,7 @@ import os
 from dataclasses import dataclass, field
 
 from ..errors import ModelError
+from .source_index import _PREFIXES as _CLASS_PREFIXES
 from .source_index import SourceIndex, _relative, _statement_end
 
 # The binding (`= expression`) first: a parameter's restored binding is the value that a
@@ -174,6 +175,44 @@ def check(variables: dict, model_name: str, index: SourceIndex, span_file) -> di
                 if node is not None:
                     restored.setdefault(name, {})[attribute] = node
     return restored
+
+
+def in_expandable_connectors(names: list, model_name: str, index: SourceIndex) -> list:
+    """The variables among `names` (flat names) that are elements of a component whose class
+    is an expandable connector (MLS 9.1.3), found by walking the source text along their
+    instance paths; a variable whose walk cannot follow the source is not among them."""
+    sources = Sources(index)
+    model = sources.find(model_name)
+    if model is None:
+        return []
+    found = []
+    for name in names:
+        cls = model
+        try:
+            for part in name.split(".")[:-1]:
+                if "[" in part:
+                    raise _Unknown
+                _, component, declaring = _component(sources, cls, part, set())
+                cls = sources.resolve(component.type_name, declaring)
+                if cls is None or component.replaceable:
+                    raise _Unknown
+                if _prefixed(cls, "expandable"):
+                    found.append(name)
+                    break
+        except _Unknown:
+            continue
+    return found
+
+
+def _prefixed(info, prefix: str) -> bool:
+    """Whether class `info`'s definition has `prefix` before its class keyword
+    (`expandable connector`, `partial model`)."""
+    k = info.keyword - 1
+    while k >= 0 and info.tokens[k].kind == "ident" and info.tokens[k].text in _CLASS_PREFIXES:
+        if info.tokens[k].text == prefix:
+            return True
+        k -= 1
+    return False
 
 
 def external_object(model_name: str, index: SourceIndex):

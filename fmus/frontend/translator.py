@@ -3,6 +3,10 @@ model_name).model()`.  The translator's methods are grouped by what they transla
 module: declarations, equations, algorithms and functions, expressions, built-in operators."""
 from __future__ import annotations
 
+import collections
+import json
+import re
+
 from .. import ir
 from ..errors import ModelError
 from . import modifiers
@@ -56,6 +60,29 @@ class Translator(Declarations, Equations, Algorithms, ExternalFunctions, Express
             where = self.sources.location(first_span(node)) or where
         raise error(f"{where or self.model_name}: {message}")
 
+    def absent_bus_signals(self) -> list:
+        """The variables declared in an expandable connector that no connect() puts on it
+        and that nothing refers to: only potentially present, so not present (MLS 9.1.3),
+        yet kept by rumoca as unknowns no equation determines (the MSL's BusUsage: its bus
+        declares realSignal2, which no component puts on it).  rumoca's flags say which they
+        are (it marks one that something refers to as connected: the model is then not
+        balanced, as MLS 9.1.3 makes referring to it an error); the source text must confirm
+        that each is an element of an instance of an expandable connector
+        (modifiers.in_expandable_connectors)."""
+        variables = self.flat["variables"]
+        candidates = [name for name, var in variables.items()
+                      if var.get("from_expandable_connector") and not var.get("connected")
+                      and var.get("binding") is None]
+        if not candidates:
+            return []
+        referenced = collections.Counter(_references(
+            {k: v for k, v in self.flat.items() if k != "variables"}))
+        for var in variables.values():
+            referenced.update(set(_references(var)))
+        unreferenced = [name for name in candidates
+                        if referenced[name] == (1 if name in _references(variables[name]) else 0)]
+        return modifiers.in_expandable_connectors(unreferenced, self.model_name, self.source_index)
+
     def unsupported(self, what: str, ctx: Context, node=None):
         self.fail(f"unsupported construct: {what}", ctx, node)
 
@@ -69,6 +96,8 @@ class Translator(Declarations, Equations, Algorithms, ExternalFunctions, Express
                     a["type_name"] == ir.STRING for a in fn["inputs"] + fn["outputs"]):
                 self.translated_function(name, Context())
         if self.source_index is not None:
+            for name in self.absent_bus_signals():
+                del flat["variables"][name]
             # rumoca 0.10.2 loses or overrides bindings and attributes of nested
             # modifications (modifiers.py); the ones that apply by the source are restored
             for name, restored in modifiers.check(flat["variables"], self.model_name,
@@ -139,3 +168,12 @@ class Translator(Declarations, Equations, Algorithms, ExternalFunctions, Express
             initial_when_targets=tuple(t for t, _ in targets), initialized_conditions=initialized,
             assertions=assertions,
             destructors=destructors)
+
+
+def _references(node) -> list:
+    """The names of the variables a part of rumoca's flat model refers to (VarRef), with
+    repeats."""
+    return _VAR_REF.findall(json.dumps(node))
+
+
+_VAR_REF = re.compile(r'"VarRef": \{"name": \{"name": "([^"]+)"')

@@ -286,4 +286,55 @@ package MslNeedsTests "Constructs that examples of the Modelica Standard Library
     y = checkedScale(1 - time, 7);
   end ScaleThatReachesZero;
 
+  connector RealOutput = output Real "A signal put on the bus";
+
+  expandable connector Bus
+    "Modelica.Blocks.Examples.BusUsage_Utilities.Interfaces.ControlBus's kind: an expandable connector that declares signals, of which a model may put only some on it"
+    Real speed "Put on the bus by Sender";
+    Real torque "Put on the bus by Sender";
+    Real unused "Declared, put on the bus by no one: only potentially present (MLS 9.1.3)";
+  end Bus;
+
+  block Sender "Puts speed = 2 t and torque = 3 on its bus"
+    RealOutput speed;
+    RealOutput torque;
+    Bus bus;
+  equation
+    speed = 2*time;
+    torque = 3;
+    connect(speed, bus.speed);
+    connect(torque, bus.torque);
+  end Sender;
+
+  model BusSignals
+    "Modelica.Blocks.Examples.BusUsage's case: the bus of Sender connected to a bus of the model, whose declared signal unused is put on it by no one"
+    Sender sender;
+    Bus bus;
+    Real x(start = 0, fixed = true) "Integral of bus.speed: t^2";
+    Real y "bus.torque times 2: 6";
+  equation
+    connect(sender.bus, bus);
+    der(x) = bus.speed;
+    y = 2*bus.torque;
+  end BusSignals;
+
+  model BusSignalUsedButNotPut
+    "As BusSignals, but the equation reads bus.unused, which no one puts on the bus: not present, so the model is refused"
+    Sender sender;
+    Bus bus;
+    Real x(start = 0, fixed = true);
+  equation
+    connect(sender.bus, bus);
+    der(x) = bus.unused;
+  end BusSignalUsedButNotPut;
+
+  model BusSignalNotDeclared
+    "Puts power on a Bus, which does not declare it: MLS 9.1.3 adds it to the bus, rumoca 0.10.2 refuses it"
+    RealOutput power;
+    Bus bus;
+  equation
+    power = 1;
+    connect(power, bus.power);
+  end BusSignalNotDeclared;
+
 end MslNeedsTests;
