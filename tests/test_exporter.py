@@ -3,6 +3,7 @@ Model Exchange (fmpy's CVode), and against rumoca's own simulator."""
 import ctypes
 import math
 import os
+import re
 
 import numpy as np
 import pytest
@@ -76,6 +77,28 @@ def test_rosenbrock_takes_df_dt_of_each_step(test_fmu, rtol):
                              start_values={"solver.method": 1}, debug_logging=True)
     assert np.max(np.abs(r["x"] - np.sin(2 * r["time"]))) < 1e-4
     assert "at t = 5: 500 steps, 0 rejected" in log.splitlines()[-1]
+
+
+@pytest.mark.parametrize("rtol", [1e-3, 1e-6])
+def test_a_stiff_state_follows_its_target_alike_on_any_time_scale(test_fmu, rtol):
+    """ForcedStiff over 10 s (lambda = 1e4 /s, w = 2 rad/s) and the same 1e9 times faster
+    (10 ns: the MSL's nanosecond circuits): the steps (within 10 %) and the error against
+    sin(w t) are those of the same problem.  Rosenbrock23's df/dt is the exporter's symbolic
+    one; differenced over sqrt(eps) of 1 s (15 ns, more than the run) the fast run took 30
+    times the steps, nearly all rejected with a Jacobian each (192 719 at 1e-6), and the MSL's
+    DifferenceAmplifier stopped at 1.2 ns with steps of 5e-14 s."""
+    runs = {}
+    for scale in (1.0, 1e-9):
+        r, log = simulate_logged(test_fmu("ForcedStiff"), fmi_type="CoSimulation",
+                                 stop_time=10.0 * scale, output_interval=0.1 * scale,
+                                 relative_tolerance=rtol, output=["x"], debug_logging=True,
+                                 start_values={"lambda": 1e4 / scale, "w": 2.0 / scale,
+                                               "solver.method": 1})
+        assert r is not None, log[-2000:]
+        steps = int(re.search(r": (\d+) steps", log.splitlines()[-1]).group(1))
+        runs[scale] = steps, np.max(np.abs(r["x"] - np.sin(2.0 / scale * r["time"])))
+    assert runs[1e-9][0] <= 1.1 * runs[1.0][0], runs
+    assert all(error < 5 * rtol for _, error in runs.values()), runs
 
 
 @pytest.mark.slow

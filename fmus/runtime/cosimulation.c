@@ -165,12 +165,35 @@ static int compute_jacobian(Integrator *it, double t) {
  * about g' at the time df/dt was taken - with a kept one, the slope of the past, an error the
  * error test holds at the tolerance only by rejecting steps and renewing the Jacobian
  * (tests/test_exporter.py: ExporterTests.ForcedStiff).  It costs one evaluation, none for a
- * model the exporter found autonomous. */
+ * model the exporter found autonomous.  Where the model has symbolic directional derivatives
+ * with the time (MODEL.directional), df/dt is theirs: the time's seed 1, the inputs' their
+ * slopes, the states' 0.  A difference has no step that fits every model: over sqrt(eps) of
+ * 1 s, 15 ns near t = 0, the MSL's DifferenceAmplifier (nanosecond ramps, a 0.2 GHz source)
+ * rejected nearly every step down to 5e-14 s; over sqrt(eps) of the step, the rounding of f
+ * failed AmplifierWithOpAmpDetailed.  The difference is left for models without them, and
+ * for a point where theirs is not finite (where the model itself fails just after). */
 static int time_derivative(Integrator *it, double t) {
     RuntimeData *rt = it->rt;
-    if (MODEL.autonomous && !inputs_ramp(it->m)) {
+    ModelInstance *m = it->m;
+    if (MODEL.autonomous && !inputs_ramp(m)) {
         memset(rt->dfdt, 0, it->nx * sizeof(double));
         return MODEL_OK;
+    }
+    if (MODEL.directional && !MODEL.no_output_derivatives) {
+        /* the variables at (t, x0): the Jacobian's differences may have left others */
+        if (derivatives(it, t, rt->x0, rt->ft) != MODEL_OK) return MODEL_ERROR;
+        double *dv = rt->time_seeds;
+        memset(dv, 0, (MODEL.n_reals + 1) * sizeof(double));
+        for (size_t k = 0; k < rt->n_inputs; k++) dv[rt->input_vrs[k]] = rt->input_slope[k];
+        dv[MODEL.n_reals] = 1;
+        if (MODEL.directional(m, dv) != MODEL_OK) return MODEL_ERROR;
+        int finite = 1;
+        for (size_t i = 0; i < it->nx; i++) {
+            rt->dfdt[i] = dv[MODEL.derivative_vrs[i]];
+            finite = finite && isfinite(rt->dfdt[i]);
+        }
+        if (finite) return MODEL_OK;
+        /* (not finite: the difference, whose evaluation names what is not) */
     }
     double t_plus = t + sqrt(DBL_EPSILON) * fmax(fabs(t), 1.0);
     if (derivatives(it, t_plus, rt->x0, rt->ft) != MODEL_OK) return MODEL_ERROR;

@@ -312,8 +312,8 @@ static void allocate_blocks(ModelInstance *m) {
     rt->persistent_size = (3 * nr + nz + nx * nx + nt + 3 * ns + 2 * nd +
                            2 * nd * DELAY_CAPACITY + 3 * nu) * sizeof(double) +
                           (3 * ni + 3 * nb + nz + 2 * nc + 2 * nt + 3 * nd) * sizeof(int);
-    size_t scratch_size = (nn * (nn + 6) + linear_doubles + 14 * nx + nx * nx + 2 * nz + nr +
-                           2 * MODEL.n_block_relations) *
+    size_t scratch_size = (nn * (nn + 6) + linear_doubles + 14 * nx + nx * nx + 2 * nz + 2 * nr +
+                           1 + 2 * MODEL.n_block_relations) *
                               sizeof(double) +
                           (nx + nn + linear_ints + nz + nt) * sizeof(int) +
                           (rt->n_checked + rt->n_discrete_reals + nu) *
@@ -384,6 +384,7 @@ static void allocate_blocks(ModelInstance *m) {
     rt->z0 = carve(&p, nz, sizeof(double));
     rt->z1 = carve(&p, nz, sizeof(double));
     rt->r_saved = carve(&p, nr, sizeof(double));
+    rt->time_seeds = carve(&p, nr + 1, sizeof(double));
     rt->relation_difference = carve(&p, MODEL.n_block_relations, sizeof(double));
     rt->relation_scale = carve(&p, MODEL.n_block_relations, sizeof(double));
     rt->pivots = carve(&p, nx, sizeof(int));
