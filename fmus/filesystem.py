@@ -39,6 +39,13 @@ def _stat(path: str) -> os.stat_result | None:
         return None
 
 
+def stamp(path: str) -> tuple | None:
+    """What tells that a file is no longer the one read (its modification and status-change
+    times, size and inode), or None where it cannot be read."""
+    state = _stat(path)
+    return _stamp(state) if state is not None else None
+
+
 def _all_files(folder: str) -> list:
     key = (folder, None if os.path.isabs(folder) else os.getcwd())
     kept = _listings.get(key)

@@ -193,18 +193,10 @@ def package_root(path: str, library_roots: list) -> str | None:
 
 # ---- what each file defines and mentions ----------------------------------------------------
 
-# The index file's content as this process last read or wrote it: path -> (its modification
-# time, size and inode then, the index); a build in the same process reads it again only if
+# The index file's content as this process last read or wrote it: path -> (its stamp then,
+# fmus.filesystem.stamp; the index); a build in the same process reads it again only if
 # another process has replaced it since.
 _loaded_indexes: dict = {}
-
-
-def _stamp(path: str):
-    try:
-        state = os.stat(path)
-    except OSError:
-        return None
-    return state.st_mtime_ns, state.st_size, state.st_ino
 
 
 class _FileIndex:
@@ -214,7 +206,7 @@ class _FileIndex:
     def __init__(self, cache_dir: str | None):
         self.path = os.path.join(cache_dir, f"files-v{_INDEX_VERSION}.pickle") if cache_dir else None
         self.known, self.added = {}, 0
-        stamp = _stamp(self.path) if self.path else None
+        stamp = filesystem.stamp(self.path) if self.path else None
         if stamp is None:
             return
         loaded = _loaded_indexes.get(self.path)
@@ -242,7 +234,7 @@ class _FileIndex:
             with open(partial, "wb") as f:
                 pickle.dump(self.known, f, protocol=pickle.HIGHEST_PROTOCOL)
             os.replace(partial, self.path)
-            _loaded_indexes[self.path] = (_stamp(self.path), self.known)
+            _loaded_indexes[self.path] = (filesystem.stamp(self.path), self.known)
         except OSError:
             with contextlib.suppress(OSError):
                 os.remove(partial)
