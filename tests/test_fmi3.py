@@ -756,13 +756,9 @@ def against_central_differences(f, d, set_state, states=None):
         minus = values()
         set_known(j, value)
         here = values()
-        central = (plus - minus) / (2 * h)
-        # the differences' rounding, and the symbolic derivatives' own: eps of the largest of
-        # the column, whose terms they share (a derivative that is 0 to the differences can
-        # be 1e-28 to the chain rule)
         noise = 4 * np.ptp(nearby, axis=0) / h + \
-            1e3 * np.finfo(float).eps * (np.abs(plus) + np.abs(minus)) / (2 * h) + \
-            np.finfo(float).eps * np.max(np.abs(central))
+            1e3 * np.finfo(float).eps * (np.abs(plus) + np.abs(minus)) / (2 * h)
+        central = (plus - minus) / (2 * h)
         forward, backward = (plus - here) / h, (here - minus) / h
         kink = ~(np.abs(forward - backward) <= 1e-6 * np.abs(central) + 2 * noise)
         good = close(exact, central, noise) | (kink & (close(exact, forward, noise) |

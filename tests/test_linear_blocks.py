@@ -101,9 +101,8 @@ def test_linear_block_matches_its_closed_form(test_fmu, interface):
     result, log = simulate(test_fmu("LinearSingular"), interface, output=["x", "y", "k"])
     assert result is not None, log
     t = result["time"]
-    # one LU solve from the last solution as the guess: exact to a few ulps of x <= 1, not to
-    # a Newton tolerance (1e-12)
-    assert np.max(np.abs(result["x"] - 1 / (1 + t))) <= 4 * np.spacing(1.0)
+    # one LU solve: exact to rounding, not to a Newton tolerance
+    assert np.max(np.abs(result["x"] - 1 / (1 + t))) < 4e-16
     assert np.array_equal(result["x"], result["y"])
 
 

@@ -159,19 +159,20 @@ static int compute_jacobian(Integrator *it, double t) {
     return MODEL_OK;
 }
 
-/* Forward difference df/dt at the step start (x0, f0), for every step: unlike df/dx it is not
- * kept from an earlier point.  On a stiff mode W^-1 divides the term h d df/dt of k1 by about
- * h d |J|: for x' = -lambda (x - g(t)) + g'(t), whose df/dt is about lambda g'(t), k1 is then
- * about g' at the time df/dt was taken - with a kept one, the slope of the past, an error the
- * error test holds at the tolerance only by rejecting steps and renewing the Jacobian
- * (tests/test_exporter.py: ExporterTests.ForcedStiff).  It costs one evaluation, none for a
- * model the exporter found autonomous.  Where the model has symbolic directional derivatives
- * with the time (MODEL.directional), df/dt is theirs: the time's seed 1, the inputs' their
- * slopes, the states' 0.  A difference has no step that fits every model: over sqrt(eps) of
- * 1 s, 15 ns near t = 0, the MSL's DifferenceAmplifier (nanosecond ramps, a 0.2 GHz source)
- * rejected nearly every step down to 5e-14 s; over sqrt(eps) of the step, the rounding of f
- * failed AmplifierWithOpAmpDetailed.  The difference is left for models without them, and
- * for a point where theirs is not finite (where the model itself fails just after). */
+/* df/dt at the step start (x0, f0), for every step: unlike df/dx it is not kept from an
+ * earlier point.  On a stiff mode W^-1 divides the term h d df/dt of k1 by about h d |J|: for
+ * x' = -lambda (x - g(t)) + g'(t), whose df/dt is about lambda g'(t), k1 is then about g' at
+ * the time df/dt was taken - with a kept one, the slope of the past, an error the error test
+ * holds at the tolerance only by rejecting steps and renewing the Jacobian
+ * (tests/test_exporter.py: ExporterTests.ForcedStiff).  None for a model the exporter found
+ * autonomous.  Where the model has symbolic directional derivatives with the time
+ * (MODEL.directional), df/dt is theirs, at no evaluation: the time's seed 1, the inputs' their
+ * slopes, the states' 0.  Else a forward difference, one evaluation; no difference step fits
+ * every model: over sqrt(eps) of 1 s, 15 ns near t = 0, the MSL's DifferenceAmplifier
+ * (nanosecond ramps, a 0.2 GHz source) rejected nearly every step down to 5e-14 s; over
+ * sqrt(eps) of the step, the rounding of f failed AmplifierWithOpAmpDetailed.  The difference
+ * is also taken where the symbolic df/dt is not finite (where the model itself fails just
+ * after: its evaluation names what is not finite). */
 static int time_derivative(Integrator *it, double t) {
     RuntimeData *rt = it->rt;
     ModelInstance *m = it->m;
@@ -180,8 +181,10 @@ static int time_derivative(Integrator *it, double t) {
         return MODEL_OK;
     }
     if (MODEL.directional && !MODEL.no_output_derivatives) {
-        /* the variables at (t, x0): the Jacobian's differences may have left others */
-        if (derivatives(it, t, rt->x0, rt->ft) != MODEL_OK) return MODEL_ERROR;
+        /* the variables at (t, x0), as read_start_point kept them: the Jacobian's
+         * differences may have left others */
+        m->time = t;
+        memcpy(m->r, rt->r_saved, MODEL.n_reals * sizeof(double));
         double *dv = rt->time_seeds;
         memset(dv, 0, (MODEL.n_reals + 1) * sizeof(double));
         for (size_t k = 0; k < rt->n_inputs; k++) dv[rt->input_vrs[k]] = rt->input_slope[k];
