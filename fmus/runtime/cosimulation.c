@@ -185,7 +185,7 @@ static int time_derivative(Integrator *it, double t) {
          * differences may have left others */
         m->time = t;
         memcpy(m->r, rt->r_saved, MODEL.n_reals * sizeof(double));
-        double *dv = rt->time_seeds;
+        double *dv = rt->seeds;
         memset(dv, 0, (MODEL.n_reals + 1) * sizeof(double));
         for (size_t k = 0; k < rt->n_inputs; k++) dv[rt->input_vrs[k]] = rt->input_slope[k];
         dv[MODEL.n_reals] = 1;

@@ -384,7 +384,7 @@ static void allocate_blocks(ModelInstance *m) {
     rt->z0 = carve(&p, nz, sizeof(double));
     rt->z1 = carve(&p, nz, sizeof(double));
     rt->r_saved = carve(&p, nr, sizeof(double));
-    rt->time_seeds = carve(&p, nr + 1, sizeof(double));
+    rt->seeds = carve(&p, nr + 1, sizeof(double));
     rt->relation_difference = carve(&p, MODEL.n_block_relations, sizeof(double));
     rt->relation_scale = carve(&p, MODEL.n_block_relations, sizeof(double));
     rt->pivots = carve(&p, nx, sizeof(int));
@@ -1269,13 +1269,16 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
  * where model.c has none. */
 /* The seeds of model.c's directional function, all zero: one slot per Real and one more, the
  * time's (model.h: directional); NULL, with a message naming `function`, when out of memory. */
-static double *directional_seeds(ModelInstance *m, const char *function) {
-    double *dv = m->callbacks->allocateMemory(MODEL.n_reals + 1, sizeof(double));
-    if (!dv) log_message(m, fmi2Error, LOG_ERROR, "%s: out of memory", function);
+/* The instance's seeds of directional(), all zero: its own memory, not the importer's
+ * allocateMemory (an importer's callback can cost more than the derivatives: fmpy's goes through
+ * Python, about 1 us for each allocation and each free). */
+static double *directional_seeds(ModelInstance *m) {
+    double *dv = RUNTIME(m)->seeds;
+    memset(dv, 0, (MODEL.n_reals + 1) * sizeof(double));
     return dv;
 }
 
-/* Propagates the seeds in dv (then freed) and writes the derivatives of vr[0..n) to out; the
+/* Propagates the seeds in dv and writes the derivatives of vr[0..n) to out; the
  * relations keep the values the evaluation gave them (the derivative of the branch taken).
  * fmi2Error with a message naming `function` and `what` where model.c cannot form them. */
 static fmi2Status directional_result(ModelInstance *m, double *dv, const fmi2ValueReference *vr,
@@ -1286,14 +1289,12 @@ static fmi2Status directional_result(ModelInstance *m, double *dv, const fmi2Val
     m->mode = MODE_CONTINUOUS;
     const int failed = propagate(m, dv) != MODEL_OK;
     m->mode = mode;
-    if (!failed)
-        for (size_t k = 0; k < n; k++) out[k] = dv[vr[k]];
-    m->callbacks->freeMemory(dv);
     if (failed) {
         log_message(m, fmi2Error, LOG_STATUS_ERROR, "%s: %s cannot be computed at t = %.17g",
                     function, what, m->time);
         return fmi2Error;
     }
+    for (size_t k = 0; k < n; k++) out[k] = dv[vr[k]];
     return fmi2OK;
 }
 
@@ -1365,8 +1366,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
     }
     fmi2Status status = update(m, "fmi2GetDirectionalDerivative");
     if (status != fmi2OK) return status;
-    double *dv = directional_seeds(m, "fmi2GetDirectionalDerivative");
-    if (!dv) return fmi2Error;
+    double *dv = directional_seeds(m);
     for (size_t k = 0; k < nKnown; k++) dv[vKnown_ref[k]] += dvKnown[k]; /* the time's: 0 */
     return directional_result(m, dv, vUnknown_ref, nUnknown, dvUnknown,
                               initial ? MODEL.directional_initial : MODEL.directional,
@@ -1602,8 +1602,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
         return fmi2Error;
     fmi2Status status = update(m, "fmi2GetRealOutputDerivatives");
     if (status != fmi2OK) return status;
-    double *dv = directional_seeds(m, "fmi2GetRealOutputDerivatives");
-    if (!dv) return fmi2Error;
+    double *dv = directional_seeds(m);
     const RuntimeData *rt = RUNTIME(m);
     for (size_t j = 0; j < MODEL.n_states; j++)
         dv[MODEL.state_vrs[j]] = m->r[MODEL.derivative_vrs[j]];

@@ -113,7 +113,8 @@ typedef struct {
     double *w_rhs;               /* n_dynamic: right-hand side and solution of a solve with w */
     double *z0, *z1;             /* event indicators at the step start and end */
     double *r_saved;             /* all Reals at the step start, restored after a failed try */
-    double *time_seeds;          /* n_reals + 1: directional()'s seeds and results for df/dt */
+    double *seeds;               /* n_reals + 1: directional()'s seeds and results (df/dt,
+                                  * fmi2GetDirectionalDerivative, the output derivatives) */
     int *pivots;                 /* row permutation of w */
     int *rel_saved;              /* the relations before an event iteration */
     int *time_value_saved;       /* the time relations before an event iteration */
