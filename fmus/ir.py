@@ -88,6 +88,21 @@ class Sample:
 
 
 @dataclass(frozen=True)
+class DelayDerivative:
+    """The directional derivative of the Delay (value, delay_time, delay_max, index) whose
+    arguments have the derivatives d_value and d_delay_time, the time d_time: that of the
+    runtime's interpolation of the history, whose recorded points are fixed (delayed_derivative
+    in delays.c)."""
+    value: object
+    delay_time: object
+    delay_max: object
+    index: int
+    d_value: object
+    d_delay_time: object
+    d_time: object
+
+
+@dataclass(frozen=True)
 class Delay:
     """delay(value, delay_time, delay_max): value at time - delay_time from the runtime's
     history of it, number `index` of the model's delays."""
@@ -167,8 +182,8 @@ class Size:
     dim: int
 
 
-Expr = (Const | Ref | Der | Pre | Op | Relation | Sample | Delay | Phase | Call | FunctionCall
-        | ArrayArg | Element | If | Local | LocalElement | Size)
+Expr = (Const | Ref | Der | Pre | Op | Relation | Sample | Delay | DelayDerivative | Phase | Call
+        | FunctionCall | ArrayArg | Element | If | Local | LocalElement | Size)
 
 
 def children(e) -> tuple:
@@ -181,6 +196,8 @@ def children(e) -> tuple:
         return (e.start, e.interval)
     if isinstance(e, Delay):
         return (e.value, e.delay_time, e.delay_max)
+    if isinstance(e, DelayDerivative):
+        return (e.value, e.delay_time, e.delay_max, e.d_value, e.d_delay_time, e.d_time)
     if isinstance(e, (Call, FunctionCall)):
         return e.args
     if isinstance(e, If):
@@ -397,6 +414,9 @@ def format_expr(e, parent: int = 0) -> str:
         return f"sample({format_expr(e.start)}, {format_expr(e.interval)})"
     if isinstance(e, Delay):
         return f"delay({format_expr(e.value)}, {format_expr(e.delay_time)}, {format_expr(e.delay_max)})"
+    if isinstance(e, DelayDerivative):
+        return (f"d(delay({format_expr(e.value)}, {format_expr(e.delay_time)}, "
+                f"{format_expr(e.delay_max)}))")
     if isinstance(e, Phase):
         return f"{e.name}()"
     if isinstance(e, FunctionCall) and (e.output or e.index is not None):

@@ -358,6 +358,27 @@ def test_delay_differential_equation(corpus_fmu, interface):
     assert np.max(np.abs(r["x"] - exact)) < STATE_ERROR
 
 
+def test_the_output_derivative_of_a_delay_is_that_of_the_delayed_signal(corpus_fmu, tmp_path):
+    """y = delay(sin(w t), d): fmi2GetRealOutputDerivatives gives w cos(w (t - d)) at every
+    communication point after d, from the derivative of the history's cubic (its error on
+    points 0.01 s apart at most about h^3 w^4 / 12 = 1.3e-6; 1.5e-9 measured); before d, y holds
+    the start value and its derivative is 0.  A derivative without the time's seed would be 0
+    throughout."""
+    f, vr = initialized(corpus_fmu("EventTests.DelayedFeedback"), FMU2Slave, tmp_path)
+    w, d, t, worst = 2.0, 0.305, 0.0, 0.0
+    for k in range(150):
+        f.doStep(t, 0.01)
+        t = (k + 1) * 0.01
+        slope = f.getRealOutputDerivatives([vr["y"]], [1])[0]
+        if t < d:
+            assert slope == 0.0, (t, slope)
+        elif t > d + 0.05:
+            worst = max(worst, abs(slope - w * math.cos(w * (t - d))))
+    f.terminate()
+    f.freeInstance()
+    assert worst < 1e-7, worst
+
+
 @pytest.mark.slow
 def test_a_delay_makes_the_derivatives_depend_on_time(tmp_path):
     """der(x) = -delay(x, 1) reads the time through the history: Rosenbrock23 needs its df/dt
@@ -579,7 +600,7 @@ def test_event_operators_used_wrongly_are_refused(tmp_path, equations, named):
 EVENT_MODELS = ["BouncingBall", "SampledCounter", "StepInput", "TimeRelations",
                 "DiscreteThreshold", "TimeEventInAlgorithm", "SampleAndHold",
                 "CoincidingSamples", "EdgeAndChange", "InitialAndSamples", "TerminalValue",
-                "TerminateAtThreshold", "DelayedSine", "DelayedDecay", "ResetInIf",
+                "TerminateAtThreshold", "DelayedSine", "DelayedDecay", "DelayedFeedback", "ResetInIf",
                 "ElsewhenReinit", "WhenStatements", "InitialWhenStatement", "Assertions",
                 "RigidPairStep"]
 

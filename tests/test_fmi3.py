@@ -866,7 +866,7 @@ def test_a_start_the_initialisation_only_guesses_has_no_effect_there(twins):
 
 # test models whose states and inputs reach the evaluation in other ways: Newton and linear
 # blocks, functions with loops (forward-mode functions) and with two outputs, a table, an
-# algorithm, noEvent and smooth (DirectionalTests), arrays, index reduction
+# algorithm, noEvent and smooth (DirectionalTests), arrays, index reduction, delay()
 DIRECTIONAL_TEST_MODELS = [
     ("DirectionalTests", "Blocks", {}), ("DirectionalTests", "Functions", {}),
     ("DirectionalTests", "Functions", {"u": -0.7}),   # the other branches
@@ -874,7 +874,7 @@ DIRECTIONAL_TEST_MODELS = [
     ("ExporterTests", "Driven", {}), ("ExporterTests", "FunctionSubscript", {}),
     ("ForLoopTests", "LoopWithAlgebraic", {}), ("ArrayTests", "HeatRod", {}),
     ("ArrayTests", "Rotation", {}), ("IndexReductionTests", "Pendulum", {}),
-    ("SolverTests", "PredatorPrey", {}),
+    ("SolverTests", "PredatorPrey", {}), ("EventTests", "DelayedFeedback", {}),
 ]
 
 

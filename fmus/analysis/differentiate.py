@@ -32,8 +32,9 @@ def derivative(e, leaf, functions: dict, generated: dict = None):
     With `generated` (a dict, filled in): a function without a derivative annotation that
     cannot be inlined (loops, array inputs) is differentiated into a forward-mode function of
     its own (forward_function), added to `generated` and to `functions`, and a call none of
-    whose arguments changes has the derivative zero (directional derivatives; index reduction
-    keeps to annotations and inlining).  Raises NotDifferentiable."""
+    whose arguments changes has the derivative zero, and a delay() has the derivative of the
+    runtime's interpolation of its history (directional derivatives; index reduction keeps to
+    annotations and inlining, and refuses a delay).  Raises NotDifferentiable."""
     return _Differentiator(leaf, functions, generated).d(e)
 
 
@@ -81,7 +82,19 @@ class _Differentiator:
             return self.function_call(e)
         if isinstance(e, ir.Relation):
             raise NotDifferentiable(f"the Boolean expression {ir.format_expr(e)} has no derivative")
+        if isinstance(e, ir.Delay) and self.generated is not None:
+            return self.delay(e)
         raise NotDifferentiable(f"{ir.format_expr(e)} cannot be differentiated")
+
+    def delay(self, e):
+        # Directional derivatives only: the history's recorded points are constants of the point
+        # the derivative is taken at, and the current evaluation's value and the time move.  Index
+        # reduction, which would need the derivative along the trajectory, refuses a delay.
+        d_value, d_delay_time, d_time = self.d(e.value), self.d(e.delay_time), self.leaf("time")
+        if is_zero(d_value) and is_zero(d_delay_time) and is_zero(d_time):
+            return ZERO
+        return ir.DelayDerivative(e.value, e.delay_time, e.delay_max, e.index, d_value,
+                                  d_delay_time, d_time)
 
     def _constant_elements(self, e, what):
         # The leaf of any element stands for all: elements of one array share a variability.

@@ -143,7 +143,7 @@ class CModel:
             return ir.INTEGER
         if isinstance(e, (ir.Relation, ir.Sample, ir.Phase)):
             return ir.BOOLEAN
-        if isinstance(e, ir.Delay):
+        if isinstance(e, (ir.Delay, ir.DelayDerivative)):
             return ir.REAL
         if isinstance(e, ir.Op):
             if e.op in ("and", "or", "not"):
@@ -255,6 +255,9 @@ class CModel:
         if isinstance(e, ir.Delay):
             return (f"delayed(m, {e.index}, {x(e.value)}, {x(e.delay_time)}, "
                     f"{x(e.delay_max)})")
+        if isinstance(e, ir.DelayDerivative):
+            return (f"delayed_derivative(m, {e.index}, {x(e.value)}, {x(e.delay_time)}, "
+                    f"{x(e.delay_max)}, {x(e.d_value)}, {x(e.d_delay_time)}, {x(e.d_time)})")
         if isinstance(e, ir.Phase):
             return f"m->is_{e.name}"
         if isinstance(e, ir.Call):

@@ -45,28 +45,36 @@ static History history_of(const ModelInstance *m, size_t k, double current) {
     return h;
 }
 
-/* The value of the history at td: the cubic through the points around the interval
- * [t_i, t_i+1] holding td, within the stretch between jumps. */
-static double interpolate(const History *h, double td) {
-    if (td <= time_of(h, 0)) return value_of(h, 0);
+/* The points of the history the value at td is made of: from ... to, the cubic through the
+ * points around the interval [t_i, t_i+1] holding td, within the stretch between jumps; a single
+ * point (from == to) before the history's start or at or after its end. */
+static void stencil(const History *h, double td, int *from, int *to) {
     int lo = 0, hi = h->length - 1; /* the last point i with t_i <= td */
-    if (td >= time_of(h, hi)) return value_of(h, hi);
+    if (td <= time_of(h, 0)) { *from = *to = 0; return; }
+    if (td >= time_of(h, hi)) { *from = *to = hi; return; }
     while (hi - lo > 1) {
         int mid = (lo + hi) / 2;
         if (time_of(h, mid) <= td) lo = mid; else hi = mid;
     }
-    /* the points used: from ... to, four where the stretch has them, two on each side of td
-     * if it can (one-sided at its ends); the current evaluation only as the end of the interval
-     * holding td: it may be as close to the newest point as the integrator's first stage, and a
-     * cubic through two points that close is ill-conditioned outside them */
-    int from = lo, to = lo + 1;
-    for (int side = 0; to - from < 3 && side < 4; side++) {
+    /* four points where the stretch has them, two on each side of td if it can (one-sided at
+     * its ends); the current evaluation only as the end of the interval holding td: it may be
+     * as close to the newest point as the integrator's first stage, and a cubic through two
+     * points that close is ill-conditioned outside them */
+    *from = lo;
+    *to = lo + 1;
+    for (int side = 0; *to - *from < 3 && side < 4; side++) {
         const int left = side % 2 == 0;
-        if (left && from > 0 && time_of(h, from - 1) < time_of(h, from))
-            from--;
-        else if (!left && to + 1 < h->count && time_of(h, to + 1) > time_of(h, to))
-            to++;
+        if (left && *from > 0 && time_of(h, *from - 1) < time_of(h, *from))
+            (*from)--;
+        else if (!left && *to + 1 < h->count && time_of(h, *to + 1) > time_of(h, *to))
+            (*to)++;
     }
+}
+
+static double interpolate(const History *h, double td) {
+    int from, to;
+    stencil(h, td, &from, &to);
+    if (from == to) return value_of(h, from);
     double result = 0;
     for (int i = from; i <= to; i++) {
         double weight = 1;
@@ -78,12 +86,14 @@ static double interpolate(const History *h, double td) {
     return result;
 }
 
-double delayed(ModelInstance *m, size_t k, double value, double delay_time, double delay_max) {
+/* Whether delay k can be taken with these arguments (where not, logged, and the model's
+ * evaluation fails). */
+static int usable(ModelInstance *m, size_t k, double delay_time, double delay_max) {
     RuntimeData *rt = RUNTIME(m);
     if (k >= MODEL.n_delays) {
         model_log_error(m, "delay %zu does not exist (the model has %zu)", k, MODEL.n_delays);
         rt->service_failed = 1;
-        return value;
+        return 0;
     }
     if (!(delay_max >= 0) || !isfinite(delay_max) || !(delay_time >= 0) ||
         delay_time > delay_max) {
@@ -91,20 +101,64 @@ double delayed(ModelInstance *m, size_t k, double value, double delay_time, doub
                         "must be in [0, delayMax]", delay_time, delay_max,
                         m->time);
         rt->service_failed = 1;
-        return value;
+        return 0;
     }
+    return 1;
+}
+
+/* Whether td lies in the history kept (logged where it does not). */
+static int kept(ModelInstance *m, size_t k, const History *h, double delay_time, double delay_max) {
+    RuntimeData *rt = RUNTIME(m);
+    if (rt->delay_dropped[k] && m->time - delay_time < time_of(h, 0)) {
+        model_log_error(m, "delay(..., delayTime = %g, delayMax = %g) at t = %.17g: the history "
+                        "kept starts at t = %.17g (was delayMax raised during the simulation?)",
+                        delay_time, delay_max, m->time, time_of(h, 0));
+        rt->service_failed = 1;
+        return 0;
+    }
+    return 1;
+}
+
+double delayed(ModelInstance *m, size_t k, double value, double delay_time, double delay_max) {
+    RuntimeData *rt = RUNTIME(m);
+    if (!usable(m, k, delay_time, delay_max)) return value;
     rt->delay_value[k] = value;
     rt->delay_max[k] = delay_max;
     const History h = history_of(m, k, value);
-    const double td = m->time - delay_time;
-    if (rt->delay_dropped[k] && td < time_of(&h, 0)) {
-        model_log_error(m, "delay(..., delayTime = %g, delayMax = %g) at t = %.17g: the history "
-                        "kept starts at t = %.17g (was delayMax raised during the simulation?)",
-                        delay_time, delay_max, m->time, time_of(&h, 0));
-        rt->service_failed = 1;
-        return value;
+    if (!kept(m, k, &h, delay_time, delay_max)) return value;
+    return interpolate(&h, m->time - delay_time);
+}
+
+/* The directional derivative of delayed(m, k, value, delay_time, delay_max) where value, the
+ * delay time and the time have the derivatives d_value, d_delay_time and d_time: that of the
+ * interpolation, with the recorded points fixed and the current evaluation's point (time,
+ * value) moving, d/ds sum_i w_i(td, t) v_i by the product rule over the Lagrange weights'
+ * factors (td - t_j) / (t_i - t_j).  At td on a point the derivative is that of the stencil
+ * the value was taken from (a one-sided one where the interpolant has a kink there). */
+double delayed_derivative(ModelInstance *m, size_t k, double value, double delay_time,
+                          double delay_max, double d_value, double d_delay_time, double d_time) {
+    if (!usable(m, k, delay_time, delay_max)) return 0;
+    const History h = history_of(m, k, value);
+    if (!kept(m, k, &h, delay_time, delay_max)) return 0;
+    const double td = m->time - delay_time, d_td = d_time - d_delay_time;
+    int from, to;
+    stencil(&h, td, &from, &to);
+    double result = 0;
+    for (int i = from; i <= to; i++) {
+        const double d_ti = i < h.count ? 0 : d_time;
+        double weight = 1, d_weight = 0;
+        for (int j = from; j <= to; j++) {
+            if (j == i) continue;
+            const double d_tj = j < h.count ? 0 : d_time;
+            const double span = time_of(&h, i) - time_of(&h, j);
+            const double factor = (td - time_of(&h, j)) / span;
+            const double d_factor = ((d_td - d_tj) - factor * (d_ti - d_tj)) / span;
+            d_weight = d_weight * factor + weight * d_factor;
+            weight *= factor;
+        }
+        result += d_weight * value_of(&h, i) + (i < h.count ? 0 : weight * d_value);
     }
-    return interpolate(&h, td);
+    return result;
 }
 
 int record_delays(ModelInstance *m, int event) {

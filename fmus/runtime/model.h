@@ -227,6 +227,11 @@ int sample_tick(ModelInstance *m, size_t k, double start, double interval);
  * of value the runtime records at accepted steps and events (value at the start time before
  * that).  0 <= delay_time <= delay_max, else the evaluation fails. */
 double delayed(ModelInstance *m, size_t k, double value, double delay_time, double delay_max);
+/* Its directional derivative (model.c's directional()) where value, delay_time and the time have
+ * the derivatives d_value, d_delay_time and d_time: the history's recorded points are fixed, the
+ * current evaluation's point moves. */
+double delayed_derivative(ModelInstance *m, size_t k, double value, double delay_time,
+                          double delay_max, double d_value, double d_delay_time, double d_time);
 
 /* A when-statement of an algorithm section: stores its condition number k (the when-conditions
  * of the algorithms follow the model's); returns whether it has just become true in an event

@@ -249,6 +249,22 @@ z = sin(w (t - dv)) for t &gt; dv; x = (1 - cos(w (t - d)))/w after d.</p></html
 (t - 2)<sup>2</sup>/2 - 1/2 on [2, 3] (the method of steps).</p></html>"));
   end DelayedDecay;
 
+  model DelayedFeedback "Delays with their directional derivatives: a short one in a feedback loop, a long one of the time"
+    parameter Real w(unit = "rad/s") = 2 "Angular frequency";
+    parameter Real d(unit = "s") = 0.305 "Delay of the sine";
+    parameter Real tau(unit = "s") = 0.004 "Delay of the feedback, shorter than a step";
+    input Real u(start = 1) "Input";
+    Real x(start = 0, fixed = true) "State";
+    output Real y "sin(w time) delayed by d";
+    output Real z "x delayed by tau";
+  equation
+    y = delay(sin(w * time), d);
+    z = delay(x, tau);
+    der(x) = u - x + 0.5 * z;
+    annotation(Documentation(info = "<html><p>y = sin(w (t - d)) for t &gt; d, dy/dt = w cos(w (t -
+d)); z depends on the current x where tau reaches into the last step.</p></html>"));
+  end DelayedFeedback;
+
   model ResetInIf "reinit() and an assignment inside an if-equation in a when-clause"
     Real x(start = 0, fixed = true) "Ramps at 1/s, reset at 1";
     Integer resets(start = 0, fixed = true) "Resets so far";
