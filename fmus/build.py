@@ -105,12 +105,13 @@ def translate(path: str, model_name: str, libraries=()) -> Translation:
         directional = (c.directional_function(eval_steps), None)
     except differentiate.NotDifferentiable as exc:
         directional = (None, f"the exporter cannot differentiate the model: {exc}")
-    initial_directional = None   # where the initialisation solves a problem of its own
+    initial_directional = (None, None)   # where the initialisation solves a problem of its own
     if directional[0] is not None and init_steps is not None:
-        try:
-            initial_directional = c.initial_directional_function(init_steps)
-        except differentiate.NotDifferentiable:
-            pass   # refused in Initialization Mode with a message (runtime: fmi2_api.c)
+        try:   # else refused in Initialization Mode with this message (runtime: fmi2_api.c)
+            initial_directional = (c.initial_directional_function(init_steps), None)
+        except differentiate.NotDifferentiable as exc:
+            initial_directional = (None, f"the exporter cannot differentiate the initialisation: "
+                                         f"{exc}")
     parameter_order = _parameter_order(model, roles)
     dependencies = _dependencies(eval_steps, roles, model)
     initial_dependencies = _initial_dependencies(eval_steps, init_steps, parameter_order, roles,

@@ -845,6 +845,52 @@ def test_directional_derivatives_in_initialization_mode_of_initial_equations(twi
     f.freeInstance()
 
 
+def test_parameters_the_initialisation_computes_have_their_derivatives_there(twins):
+    """FinalTemperature: T_final (fixed = false) = (C1 T1 + C2 T2) / (C1 + C2) from the states'
+    fixed starts, T_final_half = T_final / 2 and T_final_twice = 2 T_final bound to it; so in
+    Initialization Mode d/dT1 = 0.75, 0.375, 1.5 and d/dT2 = 0.25, 0.125, 0.5 (the closed
+    form), as central differences there give; after it they are parameters (derivative 0).
+    Before, every such model was refused in Initialization Mode."""
+    _, fmu = twins(os.path.join(MODELS, "InitialisationTests.mo"),
+                   "InitialisationTests.FinalTemperature")
+    f = instance(fmu, FMU3Model)
+    vr = f.vr
+    f.enterInitializationMode(startTime=0.0)
+    unknowns = [vr["T_final"], vr["T_final_half"], vr["T_final_twice"]]
+    for known, exact in (("T1", [0.75, 0.375, 1.5]), ("T2", [0.25, 0.125, 0.5])):
+        assert f.getDirectionalDerivative(unknowns, [vr[known]], [1.0]) == pytest.approx(
+            exact, rel=1e-15), known
+        value, h = f.getFloat64([vr[known]])[0], 1e-3
+        f.setFloat64([vr[known]], [value + h])
+        plus = np.array(f.getFloat64(unknowns))
+        f.setFloat64([vr[known]], [value - h])
+        minus = np.array(f.getFloat64(unknowns))
+        f.setFloat64([vr[known]], [value])
+        assert (plus - minus) / (2 * h) == pytest.approx(exact, rel=1e-9), known
+    f.exitInitializationMode()
+    assert f.getDirectionalDerivative(unknowns, [vr["T1"]], [1.0]) == [0.0, 0.0, 0.0]
+    f.terminate()
+    f.freeInstance()
+
+
+def test_an_initialisation_without_derivatives_is_refused_there_saying_why(twins):
+    """StartFromRamps: x = ramps(u) only in the initial equations, a function of an array
+    output filled in a loop, which the exporter does not differentiate: refused in
+    Initialization Mode with its reason, given after it (d der(x)/dx = -1)."""
+    _, fmu = twins(os.path.join(MODELS, "InitialisationTests.mo"),
+                   "InitialisationTests.StartFromRamps")
+    f = instance(fmu, FMU3Model)
+    vr = f.vr
+    f.enterInitializationMode(startTime=0.0)
+    assert failing(f.getDirectionalDerivative, [vr["x[1]"]], [vr["u"]], [1.0]) == ERROR
+    assert ("the function InitialisationTests.ramps cannot be differentiated: its output y is "
+            "not a Real scalar; they are available after") in f.log.text()
+    f.exitInitializationMode()
+    assert f.getDirectionalDerivative([vr["der(x[1])"]], [vr["x[1]"]], [1.0]) == [-1.0]
+    f.terminate()
+    f.freeInstance()
+
+
 def test_a_start_the_initialisation_only_guesses_has_no_effect_there(twins):
     """FixedAlgebraic: the state x starts where the fixed start of its alias y puts it; its own
     start (initial = approx) is only a guess, so in Initialization Mode nothing depends on it

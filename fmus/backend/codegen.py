@@ -667,18 +667,19 @@ class CModel:
              "}"])
 
     # ---- directional derivatives ----
-    def _directional_printer(self, with_time: bool):
+    def _directional_printer(self, with_time: bool, computed_parameters=frozenset()):
         """(leaf, printer, continuous): the leaf of differentiate.derivative that gives the directional
         derivative of a variable as dv[its Real value reference] (the time's as dv[n_reals], or zero
-        without with_time; zero for parameters, constants, discrete and non-Real variables: constant
-        between events), a copy of this printer that prints those as C, and the names of the
-        variables with derivatives."""
+        without with_time; zero for parameters other than computed_parameters, constants, discrete
+        and non-Real variables: constant between events), a copy of this printer that prints
+        those as C, and the names of the variables with derivatives."""
         slots = dict(self.slots)
         variables = self.model.variables
         continuous = {name for name, slot in self.slots.items()
                       if slot.type == ir.REAL and slot.kind in (Role.INPUT, Role.OUTPUT, Role.STATE,
                                                                 Role.DERIVATIVE, Role.LOCAL)
                       and (name not in variables or variables[name].variability == "continuous")}
+        continuous |= set(computed_parameters)
 
         def leaf(name):
             if name == "time" and with_time:   # its seed follows the Reals' (model.h: directional)
@@ -720,10 +721,11 @@ class CModel:
         """The C function directional_initial(m, dv): directional_function's over the steps
         of an initialisation that solves a problem of its own (initial equations), which
         computes the initial unknowns from the inputs and the states whose start is given;
-        without the time's derivative.  Raises differentiate.NotDifferentiable where an
-        expression has no derivative, or where the initialisation computes a parameter
-        (fixed = false), whose derivative the seeds do not carry."""
+        without the time's derivative.  The Real parameters it computes (fixed = false, and
+        those bound to them) carry derivatives as the variables do.  Raises
+        differentiate.NotDifferentiable where an expression has no derivative."""
         _, _, continuous = self._directional_printer(False)
+        computed = set()
         for step in leaves(steps):
             for target in ([step.target] if isinstance(step, Assignment)
                            else step.tearing + [a.target for a in step.inner]):
@@ -731,14 +733,14 @@ class CModel:
                 variable = self.model.variables.get(target)
                 if slot is not None and slot.type == ir.REAL and target not in continuous and (
                         variable is None or variable.variability != "discrete"):
-                    raise differentiate.NotDifferentiable(
-                        f"the initialisation computes the parameter {target}")
+                    computed.add(target)
         return self._directional_function(steps, with_time=False, name="directional_initial",
-                                          what="of the initialisation")
+                                          what="of the initialisation",
+                                          computed_parameters=computed)
 
     def _directional_function(self, steps: list, with_time: bool, name: str = "directional",
-                              what: str = "of the evaluation") -> str:
-        leaf, printer, continuous = self._directional_printer(with_time)
+                              what: str = "of the evaluation", computed_parameters=frozenset()) -> str:
+        leaf, printer, continuous = self._directional_printer(with_time, computed_parameters)
         functions, generated = self.model.functions, {}
 
         def d(e):   # (functions without a derivative get forward-mode ones, in functions)
@@ -1064,7 +1066,9 @@ class ModelCode:
     autonomous: bool = False
     directional: tuple = (None, None)
     overwritten_starts: set = frozenset()
-    initial_directional: str | None = None   # CModel.initial_directional_function's C
+    # CModel.initial_directional_function's C, or None and why not (None: no initialisation
+    # of its own)
+    initial_directional: tuple = (None, None)
     n_loop_indicators: int = 0   # the last indicators, of the loops' relations (loop_relations.py)
 
 
@@ -1082,8 +1086,8 @@ def print_model_c(c: CModel, guid: str, code: ModelCode) -> str:
         c.jacobian_function(b) for b in linear]
     if code.directional[0] is not None:
         residuals.append(code.directional[0])
-    if code.initial_directional is not None:
-        residuals.append(code.initial_directional)
+    if code.initial_directional[0] is not None:
+        residuals.append(code.initial_directional[0])
     evaluate = c.steps(code.eval_steps, checks=checks)
     conditions = c.conditions()
     init = (c.steps(code.init_steps, set_pre=getattr(c, "initial_discretes", ()), checks=checks)
@@ -1316,7 +1320,9 @@ def _model_definition(c: CModel, slots: list, guid: str, code: ModelCode, block_
             "    .directional = directional," if directional[0] is not None else
             f"    .no_directional = {c_string(directional[1])},",
             *(["    .directional_initial = directional_initial,"]
-              if code.initial_directional is not None else []),
+              if code.initial_directional[0] is not None else []),
+            *([f"    .no_directional_initial = {c_string(code.initial_directional[1])},"]
+              if code.initial_directional[1] is not None else []),
             *([f"    .no_output_derivatives = {c_string(c.no_time_derivative)},"]
               if directional[0] is not None and getattr(c, "no_time_derivative", None) else []),
             *([f"    .n_objects = {counts[ir.OBJECT]}, .destroy_object = destroy_object,"]

@@ -1306,6 +1306,13 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
           STATE_INITIALIZATION_MODE | STATE_EVENT_MODE | STATE_CONTINUOUS_TIME_MODE |
               STATE_STEP_COMPLETE | STATE_STEP_FAILED | STATE_TERMINATED,
           ANY_TYPE);
+    if (!MODEL.directional) {
+        log_message(m, fmi2Error, LOG_STATUS_ERROR,
+                    "fmi2GetDirectionalDerivative: not supported (providesDirectionalDerivative "
+                    "= false)%s%s", MODEL.no_directional ? ": " : "",
+                    MODEL.no_directional ? MODEL.no_directional : "");
+        return fmi2Error;
+    }
     /* the initialisation's own derivatives, where it solves a problem of its own */
     const int initial = m->fmi_state == STATE_INITIALIZATION_MODE && MODEL.initial_equations;
     if (initial && !MODEL.directional_initial) {
@@ -1313,15 +1320,9 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
                     "fmi2GetDirectionalDerivative: not in Initialization Mode for this model: its "
                     "initial unknowns come from an initialisation problem of its own (initial "
                     "equations or fixed start values it solves for), whose derivatives the FMU "
-                    "does not provide%s; they are available after fmi2ExitInitializationMode",
-                    MODEL.directional ? " (it computes a parameter there)" : "");
-        return fmi2Error;
-    }
-    if (!MODEL.directional) {
-        log_message(m, fmi2Error, LOG_STATUS_ERROR,
-                    "fmi2GetDirectionalDerivative: not supported (providesDirectionalDerivative "
-                    "= false)%s%s", MODEL.no_directional ? ": " : "",
-                    MODEL.no_directional ? MODEL.no_directional : "");
+                    "does not provide%s%s; they are available after fmi2ExitInitializationMode",
+                    MODEL.no_directional_initial ? ": " : "",
+                    MODEL.no_directional_initial ? MODEL.no_directional_initial : "");
         return fmi2Error;
     }
     if ((nKnown > 0 && (null_argument(m, "fmi2GetDirectionalDerivative", "vKnown_ref[]",

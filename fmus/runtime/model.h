@@ -137,9 +137,11 @@ typedef struct {
     const char *no_directional;
     /* directional() over the initialisation's steps, where it solves a problem of its own
      * (initial equations): the initial unknowns' derivatives with respect to the inputs and the
-     * states whose start is given.  NULL where there is none (no initial equations: the
-     * evaluation's are the initialisation's; or a parameter computed there). */
+     * states whose start is given, and those of the Real parameters it computes.  NULL where
+     * there is none (no initial equations: the evaluation's are the initialisation's), or
+     * where the exporter cannot form it, and no_directional_initial says why. */
     int (*directional_initial)(ModelInstance *m, double *dv);
+    const char *no_directional_initial;
     /* Why directional() has no time derivative (it takes the time as constant), so that there
      * are no output derivatives; NULL: it has, where there is directional(). */
     const char *no_output_derivatives;

@@ -138,6 +138,25 @@ the initialization fails naming y.</p></html>"));
     annotation(Documentation(info = "<html><p>T_final = 348.15; T1 = T_final + 25 exp(-t
 G (C1 + C2) / (C1 C2)), T2 = T_final - 75 exp(...).</p></html>"));
   end FinalTemperature;
+  function ramps "Elements i u, filled in a loop (a function the exporter does not differentiate)"
+    input Real u "Slope";
+    output Real y[2] "i u";
+  algorithm
+    for i in 1:2 loop
+      y[i] := i * u;
+    end for;
+  end ramps;
+
+  model StartFromRamps "States whose starts an initial equation takes from ramps(u)"
+    input Real u(start = 1) "Input";
+    Real x[2](each start = 0) "States, x(0) = {u, 2 u}";
+  initial equation
+    x = ramps(u);
+  equation
+    der(x) = -x;
+    annotation(Documentation(info = "<html><p>x = {u, 2 u} exp(-t) for a constant u; the
+initialisation's derivatives are refused in Initialization Mode, naming ramps.</p></html>"));
+  end StartFromRamps;
   model PerElementFixed "fixed given per element of an array"
     Real x[2](start = {1, 2}, fixed = {true, false}) "x[1] fixed, x[2] from the initial equation";
   equation
