@@ -209,6 +209,30 @@ def children(e) -> tuple:
     return ()
 
 
+def rewrite(e, f):
+    """e with each node n for which f(n) is not None replaced by f(n) (its children first)."""
+    if isinstance(e, Op):
+        e = Op(e.op, tuple(rewrite(a, f) for a in e.args))
+    elif isinstance(e, Relation):
+        e = replace(e, lhs=rewrite(e.lhs, f), rhs=rewrite(e.rhs, f))
+    elif isinstance(e, Delay):
+        e = replace(e, value=rewrite(e.value, f), delay_time=rewrite(e.delay_time, f),
+                    delay_max=rewrite(e.delay_max, f))
+    elif isinstance(e, Sample):
+        e = replace(e, start=rewrite(e.start, f), interval=rewrite(e.interval, f))
+    elif isinstance(e, (Call, FunctionCall)):
+        e = replace(e, args=tuple(rewrite(a, f) for a in e.args))
+    elif isinstance(e, If):
+        e = If(tuple((rewrite(c, f), rewrite(v, f)) for c, v in e.branches),
+               rewrite(e.otherwise, f))
+    elif isinstance(e, ArrayArg) and e.elements:
+        e = replace(e, elements=tuple(rewrite(x, f) for x in e.elements))
+    elif isinstance(e, Element):
+        e = replace(e, subscripts=tuple(rewrite(s, f) for s in e.subscripts))
+    new = f(e)
+    return e if new is None else new
+
+
 def walk(e):
     """Yields e and all its sub-expressions, depth first."""
     yield e

@@ -799,6 +799,7 @@ CORPUS = [
     "ExtrapolationTests.Ramp", "ExtrapolationTests.NotInTime",
     "InitialisationTests.SteadyStateOfInput", "InitialisationTests.StartOfParameters",
     "MslNeedsTests.RelaxationOscillator", "MslNeedsTests.NoPieceSolves", "MslNeedsTests.BusSignals",
+    "MslNeedsTests.EvaluatedZeroCapacitance",
 ]
 
 

@@ -242,6 +242,39 @@ def test_a_bus_signal_the_model_cannot_have_is_refused(model, message):
 
 
 @pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_an_evaluated_zero_capacitance_leaves_no_state(corpus_fmu, interface):
+    """MLS 18.3: CapVal = 0 with Evaluate = true, bound to rc.C by a final modification, is
+    used when the model is translated: i = 2 C der(v) is i = 0 (through the effective
+    capacitance c = 2 C, a variable that is 0), the capacitor is an open circuit and v = u =
+    3 sin(t), no state; CapVal and rc.C are constants of the FMU, and the final parameter k,
+    without the annotation, stays a parameter."""
+    from fmpy import read_model_description, simulate_fmu
+    fmu = corpus_fmu("MslNeedsTests.EvaluatedZeroCapacitance")
+    d = read_model_description(fmu)
+    variables = {v.name: v for v in d.modelVariables}
+    assert not d.derivatives
+    assert (variables["CapVal"].variability, variables["rc.C"].variability) == ("constant",) * 2
+    assert variables["k"].causality == "parameter"
+    r = simulate_fmu(fmu, fmi_type=interface, stop_time=1.0, output_interval=0.1,
+                     output=["rc.v", "rc.i", "rc.c"])
+    np.testing.assert_allclose(r["rc.v"], 3 * np.sin(r["time"]), rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(r["rc.i"], 0.0)
+    np.testing.assert_array_equal(r["rc.c"], 0.0)
+
+
+def test_a_tunable_zero_capacitance_cannot_initialise_and_says_why(corpus_fmu):
+    """Without Evaluate = true the capacitance stays a parameter a user may change, so v keeps
+    its derivative, which C = 0 leaves undetermined (der(v) = i / c divides by zero): refused
+    at the initialisation, naming it."""
+    from fmpy import simulate_fmu
+    log = []
+    with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
+        simulate_fmu(corpus_fmu("MslNeedsTests.TunableZeroCapacitance"), stop_time=1.0,
+                     logger=lambda *args: log.append(args[-1].decode()))
+    assert any(re.search(r"der\(rc\.v\) = -?nan is not finite", line) for line in log), log
+
+
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
 def test_function_outputs_sized_by_the_inputs_sizes(corpus_fmu, interface):
     """Blocks.Continuous.Internal.Filter.roots.lowPass (the Filter examples): outputs declared
     `cr[size(cr_in, 1)]`, and whole-vector assignments `cr := f_cut*cr_in` in the function

@@ -49,8 +49,8 @@ def number_loop_relations(model: ir.FlatModel, eval_steps: list, init_steps: lis
                     return replace(e, piece=pieces - 1, event=events - 1)
                 return replace(e, piece=pieces - 1)
             for a in block.inner:
-                a.value = _rewrite(a.value, number)
-            block.residuals = [replace(eq, residual=_rewrite(eq.residual, number))
+                a.value = ir.rewrite(a.value, number)
+            block.residuals = [replace(eq, residual=ir.rewrite(eq.residual, number))
                                for eq in block.residuals]
             block.relations = (first, pieces - first)
     return replace(model, n_relations=events), events - model.n_relations
@@ -72,25 +72,3 @@ def _continuous(e, model: ir.FlatModel) -> bool:
     return False
 
 
-def _rewrite(e, f):
-    """e with each node n for which f(n) is not None replaced by f(n) (its children first)."""
-    if isinstance(e, ir.Op):
-        e = ir.Op(e.op, tuple(_rewrite(a, f) for a in e.args))
-    elif isinstance(e, ir.Relation):
-        e = replace(e, lhs=_rewrite(e.lhs, f), rhs=_rewrite(e.rhs, f))
-    elif isinstance(e, ir.Delay):
-        e = replace(e, value=_rewrite(e.value, f), delay_time=_rewrite(e.delay_time, f),
-                    delay_max=_rewrite(e.delay_max, f))
-    elif isinstance(e, ir.Sample):
-        e = replace(e, start=_rewrite(e.start, f), interval=_rewrite(e.interval, f))
-    elif isinstance(e, (ir.Call, ir.FunctionCall)):
-        e = replace(e, args=tuple(_rewrite(a, f) for a in e.args))
-    elif isinstance(e, ir.If):
-        e = ir.If(tuple((_rewrite(c, f), _rewrite(v, f)) for c, v in e.branches),
-                  _rewrite(e.otherwise, f))
-    elif isinstance(e, ir.ArrayArg) and e.elements:
-        e = replace(e, elements=tuple(_rewrite(x, f) for x in e.elements))
-    elif isinstance(e, ir.Element):
-        e = replace(e, subscripts=tuple(_rewrite(s, f) for s in e.subscripts))
-    new = f(e)
-    return e if new is None else new

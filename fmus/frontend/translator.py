@@ -14,6 +14,7 @@ from .algorithms import Algorithms
 from .builtin_calls import BuiltinCalls
 from .declarations import Declarations
 from .equations import Equations
+from .evaluated import EvaluatedParameters
 from .expressions import Expressions
 from .external import ExternalFunctions
 from .nodes import (
@@ -24,7 +25,7 @@ from .nodes import (
 
 
 class Translator(Declarations, Equations, Algorithms, ExternalFunctions, Expressions,
-                 BuiltinCalls):
+                 BuiltinCalls, EvaluatedParameters):
     def __init__(self, flat: dict, sources: Sources, model_name: str, source_index=None):
         self.flat = flat
         self.sources = sources
@@ -145,6 +146,8 @@ class Translator(Declarations, Equations, Algorithms, ExternalFunctions, Express
             if var.variability == "parameter" and var.binding is not None \
                     and var.fixed is not False:   # with fixed = false, an initial equation
                 self.check_parameter_binding(var)
+        evaluated = self.evaluated_parameters()
+        equations, initial = self.with_evaluated(equations, initial, evaluated)
         destructors = {}
         for var in self.variables.values():
             if var.type == ir.OBJECT:

@@ -337,4 +337,29 @@ package MslNeedsTests "Constructs that examples of the Modelica Standard Library
     connect(power, bus.power);
   end BusSignalNotDeclared;
 
+  model ChargingRC "A resistor charging a capacitance through an effective capacitance (as the MSL's transistors' cbc)"
+    parameter Real C(unit = "F") "Capacitance";
+    parameter Real R(unit = "Ohm") = 1 "Resistance";
+    Real u(unit = "V") "Source voltage";
+    Real v(unit = "V", start = 0) "Capacitor voltage";
+    Real i(unit = "A") "Current";
+    Real c(unit = "F") "Effective capacitance, 2 C";
+  equation
+    c = 2 * C;
+    i = c * der(v);
+    u - v = R * i;
+  end ChargingRC;
+
+  model EvaluatedZeroCapacitance
+    "An Evaluate = true capacitance of 0 (the MSL's HeatingNPN_NORGate): the capacitor is an open circuit, v = u"
+    parameter Real CapVal(unit = "F") = 0 "Value of the capacitances" annotation(Evaluate = true);
+    final parameter Real k = 3 "A final parameter: stays a parameter";
+    ChargingRC rc(final C = CapVal, u = k * sin(time));
+  end EvaluatedZeroCapacitance;
+
+  model TunableZeroCapacitance "The same with a tunable capacitance of 0: der(v) undetermined"
+    parameter Real CapVal(unit = "F") = 0 "Value of the capacitances";
+    ChargingRC rc(final C = CapVal, u = sin(time));
+  end TunableZeroCapacitance;
+
 end MslNeedsTests;
