@@ -222,6 +222,28 @@ def test_pendulum_in_cartesian_coordinates(index_fmu, model, interface, solver):
 
 # fmpy's CVode callback raises inside C on the discarded step; pytest reports it as unraisable.
 @pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+@pytest.mark.parametrize("interface,solver", RUNS, ids=RUN_IDS)
+def test_a_part_of_a_level_with_a_constant_jacobian_is_not_weighed_by_its_nominals(
+        index_fmu, interface, solver):
+    """The differentiated y = T (der(y) = der(T), Jacobian constant) shares a level with x2 =
+    x1^2 (2 x1, which the solution decides) but no equation or candidate: only the latter is
+    checked at run time.  Checked as one, the nominal values (T 300, y 1) made T as the state
+    look 300 times worse conditioned than y and stopped the run at t = 0; the choice of T is
+    as good at any time as when it was made.  Against the closed forms x1 (1 + x1) = 2 exp(-t),
+    T = 290 + 10 exp(-t / 2)."""
+    fmu = index_fmu("IndependentPartsOfALevel")
+    assert states_of(fmu) == ["x1", "T"]
+    r = simulate(fmu, interface, 2.0, solver=solver, output=["x1", "x2", "T", "y", "dy"])
+    t = r["time"]
+    x1 = (-1 + np.sqrt(1 + 8 * np.exp(-t))) / 2
+    step = solver in (3, 4)     # fixed-step methods at the output step
+    assert np.max(np.abs(r["x1"] - x1)) < (1e-5 if step else 1e-6)
+    assert np.max(np.abs(r["x2"] - r["x1"] ** 2)) < 1e-12
+    assert np.max(np.abs(r["T"] - (290 + 10 * np.exp(-t / 2)))) < (1e-4 if step else 1e-5)
+    assert np.array_equal(r["y"], r["T"])
+    np.testing.assert_allclose(r["dy"], (290 - r["T"]) / 2, rtol=1e-12, atol=1e-12)
+
+
 @pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
 def test_pendulum_with_states_singular_at_the_bottom_stops_there(index_fmu, interface):
     """stateSelect makes y, vy the states: x = +-sqrt(L^2 - y^2) cannot pass x = 0 with a

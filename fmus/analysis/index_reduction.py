@@ -312,12 +312,19 @@ class _Reducer:
             order = ([c for c in chosen if c not in swappable] +
                      [c for c in chosen if c in swappable] +
                      [c for c in swappable if c not in chosen])
-            entries = [[jacobian.get((r, c), ir.Const(0.0)) for c in order] for r in rows]
-            depends = set().union(*[self._incidence(x) for x in jacobian.values()
-                                    if not isinstance(x, ir.Const)])
-            if depends:             # the solution decides how well the choice is conditioned
-                fixed = len([c for c in chosen if c not in swappable])
-                checks.append((level, rows, order, fixed, entries, depends))
+            # Each part of the level that shares no equation and no candidate with the rest is
+            # checked alone, and only where its Jacobian depends on the solution: a part whose
+            # Jacobian is constant (aliases of one temperature, T = y) is conditioned at run time
+            # as when it was chosen, whatever the nominal values of its candidates.
+            for part_rows, part_order in _independent_parts(rows, order, jacobian):
+                part = [jacobian[(r, c)] for r in part_rows for c in part_order if (r, c) in jacobian]
+                depends = set().union(*[self._incidence(x) for x in part
+                                        if not isinstance(x, ir.Const)])
+                if depends:         # the solution decides how well the choice is conditioned
+                    fixed = len([c for c in part_order if c in chosen and c not in swappable])
+                    entries = [[jacobian.get((r, c), ir.Const(0.0)) for c in part_order]
+                               for r in part_rows]
+                    checks.append((level, part_rows, part_order, fixed, entries, depends))
             rows = [self.integral_eq[r] for r in rows
                     if self.source[self.integral_eq[r]][1] >= 1]
             columns = [self.integral_of[c] for c in chosen if self.integral_of[c] in self.integral_of]
@@ -530,6 +537,28 @@ def _referenced(e) -> set:
     """The names of the variables e reads (der(x) as 'der(x)')."""
     return {n.name if isinstance(n, ir.Ref) else derivative_name(n.name)
             for n in ir.walk(e) if isinstance(n, (ir.Ref, ir.Der))} - {"time"}
+
+
+def _independent_parts(rows: list, columns: list, jacobian: dict) -> list:
+    """[(rows, columns)] of the parts of a level's Jacobian that share no row and no column with
+    each other (the connected components of its nonzero entries), each in the given order."""
+    parent = {("r", r): ("r", r) for r in rows}
+    parent.update({("c", c): ("c", c) for c in columns})
+
+    def root(node):
+        while parent[node] != node:
+            parent[node] = parent[parent[node]]
+            node = parent[node]
+        return node
+    for (r, c), entry in jacobian.items():
+        if c in columns and not is_zero(entry):
+            parent[root(("r", r))] = root(("c", c))
+    parts: dict = {}
+    for r in rows:
+        parts.setdefault(root(("r", r)), ([], []))[0].append(r)
+    for c in columns:
+        parts.setdefault(root(("c", c)), ([], []))[1].append(c)
+    return [part for part in parts.values() if part[0]]
 
 
 def _map_leaves(e, leaf):

@@ -438,6 +438,22 @@ package IndexReductionTests "Models of index > 1 for the exporter's index reduct
     annotation(Documentation(info = "<html><p>For the error test: no differentiation can make it
     regular.</p></html>"));
   end OverAndUnderDetermined;
+  model IndependentPartsOfALevel
+    "Two parts of one level of the dummy derivative selection: one whose Jacobian depends on the solution, and aliases of different nominal values (the MSL's Thermal GenerationOfFMUs)"
+    parameter Real C = 2 "Heat capacity";
+    Real x1(start = 1, fixed = true) "x1 (1 + x1) = 2 exp(-t)";
+    Real x2 "x1^2";
+    Real T(start = 300, fixed = true, nominal = 300) "290 + 10 exp(-t/C)";
+    Real y "T as a signal, of nominal value 1";
+    Real dy "der(y), as the MSL's signal adaptors ask for it";
+  equation
+    der(x1) + der(x2) = -x1 - x2;
+    x2 = x1^2;
+    C * der(T) = 290 - T;
+    y = T;
+    dy = der(y);
+  end IndependentPartsOfALevel;
+
   annotation(Documentation(info = "<html><p>Built by tests/test_index_reduction.py with
   modelica/ on MODELICAPATH (some models use the HMMWV library).</p></html>"));
 end IndexReductionTests;
