@@ -19,10 +19,12 @@ so is a Real variable such an equation leaves equal to a constant, in the other 
 Equations that refer to none of them are left as they are, to the bit."""
 from __future__ import annotations
 
+import bisect
+
 from .. import ir
 from ..errors import ModelError
 from .nodes import Context, fold
-from .source_index import tokenize
+from .source_index import _closing, _statement_end, tokenize
 
 
 class EvaluatedParameters:
@@ -60,27 +62,28 @@ class EvaluatedParameters:
 
     def _declares_evaluate(self, var: dict) -> bool:
         """Whether the declaration of this (rumoca) variable has the annotation Evaluate = true
-        (rumoca's flag also marks parameters declared or modified `final`)."""
+        (rumoca's flag also marks parameters declared or modified `final`): the tokens of its
+        file from the end of its name to the end of its component declaration (`;`, or `,` in a
+        list), outside brackets, hold `annotation(... Evaluate = true ...)`."""
         span = var.get("source_span")
         text = self.sources.file_text(span)
         if text is None or "end" not in span:
             return False
-        tail = text.encode()[span["end"]:span["end"] + 4000].decode(errors="replace")
-        depth, annotation = 0, None
-        tokens = tokenize(tail)
-        for k, token in enumerate(tokens):
-            if token.text in ("(", "[", "{"):
-                depth += 1
-            elif token.text in (")", "]", "}"):
-                depth -= 1
-            elif depth == 0 and token.text in (";", ","):
-                break
-            elif depth == 0 and token.text == "annotation":
-                annotation = k
-        if annotation is None:
-            return False
-        words = [t.text for t in tokens[annotation:k + 1]]
-        return any(words[i:i + 3] == ["Evaluate", "=", "true"] for i in range(len(words)))
+        tokens = tokenize(text)    # the file's, tokenized once (source_index keeps them)
+        offset = span["end"] if text.isascii() else len(
+            text.encode()[:span["end"]].decode(errors="replace"))
+        k = bisect.bisect_left(tokens, offset, key=lambda token: token.start)
+        end = _statement_end(tokens, k, (";", ","))
+        depth = 0
+        for j in range(k, end):
+            depth += tokens[j].text in "([{"
+            depth -= tokens[j].text in ")]}"
+            if depth == 0 and tokens[j].text == "annotation" and j + 1 < end \
+                    and tokens[j + 1].text == "(":
+                words = [t.text for t in tokens[j + 2:_closing(tokens, j + 1)]]
+                return any(words[i:i + 3] == ["Evaluate", "=", "true"]
+                           for i in range(len(words)))
+        return False
 
     def _bound_to_evaluated(self, name: str, var: dict, evaluated: set) -> bool:
         """Whether a modification binds the parameter to an expression that names evaluated
@@ -99,9 +102,9 @@ class EvaluatedParameters:
             return False
         scopes = name.split(".")[:-1]
         for word in names:
-            found = next((".".join(scopes[:k] + [word]) for k in range(len(scopes), -1, -1)
-                          if ".".join(scopes[:k] + [word]) in self.flat["variables"]), None)
-            if found is None or found not in evaluated:
+            candidates = (".".join(scopes[:k] + [word]) for k in range(len(scopes), -1, -1))
+            found = next((c for c in candidates if c in self.flat["variables"]), None)
+            if found not in evaluated:
                 return False
         return True
 
@@ -206,9 +209,10 @@ def _simplified_node(e):
             return b
         if e.op == "-" and zero_a:
             return ir.Op("neg", (b,))
-    if any(isinstance(n, ir.If) for n in ir.walk(e)):
-        return None     # folded, it would be its branch taken (see simplified)
-    return fold(e)
+    # folded where its children are constants (they are simplified already): an expression
+    # with a variable inside, an if-expression's untaken branch among them, is not
+    children = ir.children(e)
+    return fold(e) if children and all(isinstance(c, ir.Const) for c in children) else None
 
 
 def _is_zero(e) -> bool:

@@ -306,14 +306,15 @@ def _starts_definition(tokens, k) -> bool:
             or (j > 0 and tokens[j].kind == "ident" and tokens[j - 1].text in _CLASS_KINDS))
 
 
-def _statement_end(tokens, k) -> int:
+def _statement_end(tokens, k, ends=(";",)) -> int:
+    """Index of the first of `ends` from k on outside brackets (len(tokens) if none)."""
     depth = 0
     while k < len(tokens):
         if tokens[k].text in "([{":
             depth += 1
         elif tokens[k].text in ")]}":
             depth -= 1
-        elif tokens[k].text == ";" and depth == 0:
+        elif tokens[k].text in ends and depth == 0:
             return k
         k += 1
     return k

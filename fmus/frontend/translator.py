@@ -78,10 +78,14 @@ class Translator(Declarations, Equations, Algorithms, ExternalFunctions, Express
             return []
         referenced = collections.Counter(_references(
             {k: v for k, v in self.flat.items() if k != "variables"}))
-        for var in variables.values():
-            referenced.update(set(_references(var)))
+        own = dict.fromkeys(candidates)   # what each one's own entry refers to (its reference)
+        for name, var in variables.items():
+            names = set(_references(var))
+            referenced.update(names)
+            if name in own:
+                own[name] = names
         unreferenced = [name for name in candidates
-                        if referenced[name] == (1 if name in _references(variables[name]) else 0)]
+                        if referenced[name] == (1 if name in own[name] else 0)]
         return modifiers.in_expandable_connectors(unreferenced, self.model_name, self.source_index)
 
     def unsupported(self, what: str, ctx: Context, node=None):
