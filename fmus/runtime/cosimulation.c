@@ -185,10 +185,7 @@ static int time_derivative(Integrator *it, double t) {
          * differences may have left others */
         m->time = t;
         memcpy(m->r, rt->r_saved, MODEL.n_reals * sizeof(double));
-        double *dv = rt->seeds;
-        memset(dv, 0, (MODEL.n_reals + 1) * sizeof(double));
-        for (size_t k = 0; k < rt->n_inputs; k++) dv[rt->input_vrs[k]] = rt->input_slope[k];
-        dv[MODEL.n_reals] = 1;
+        double *dv = time_seeds(m, 0);
         if (MODEL.directional(m, dv) != MODEL_OK) return MODEL_ERROR;
         int finite = 1;
         for (size_t i = 0; i < it->nx; i++) {

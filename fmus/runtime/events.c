@@ -276,6 +276,18 @@ int inputs_ramp(const ModelInstance *m) {
     return 0;
 }
 
+double *time_seeds(ModelInstance *m, int along_states) {
+    const RuntimeData *rt = RUNTIME(m);
+    double *dv = rt->seeds;
+    memset(dv, 0, (MODEL.n_reals + 1) * sizeof(double));
+    if (along_states)
+        for (size_t j = 0; j < MODEL.n_states; j++)
+            dv[MODEL.state_vrs[j]] = m->r[MODEL.derivative_vrs[j]];
+    for (size_t k = 0; k < rt->n_inputs; k++) dv[rt->input_vrs[k]] = rt->input_slope[k];
+    dv[MODEL.n_reals] = 1;
+    return dv;
+}
+
 /* The inputs that ramp over the step at m->time (first order: what fmi2SetRealInputDerivatives
  * gives); the others keep what fmi2SetReal set. */
 static void ramp_inputs(ModelInstance *m) {

@@ -1603,13 +1603,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
         return fmi2Error;
     fmi2Status status = update(m, "fmi2GetRealOutputDerivatives");
     if (status != fmi2OK) return status;
-    double *dv = directional_seeds(m);
-    const RuntimeData *rt = RUNTIME(m);
-    for (size_t j = 0; j < MODEL.n_states; j++)
-        dv[MODEL.state_vrs[j]] = m->r[MODEL.derivative_vrs[j]];
-    for (size_t j = 0; j < rt->n_inputs; j++) dv[rt->input_vrs[j]] = rt->input_slope[j];
-    dv[MODEL.n_reals] = 1;
-    return directional_result(m, dv, vr, nvr, value, MODEL.directional,
+    return directional_result(m, time_seeds(m, 1), vr, nvr, value, MODEL.directional,
                               "fmi2GetRealOutputDerivatives", "the derivatives");
 }
 

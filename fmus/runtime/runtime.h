@@ -196,6 +196,12 @@ int event_iteration(ModelInstance *m, int *changed);
  * on the time through it, whatever MODEL.autonomous says. */
 int inputs_ramp(const ModelInstance *m);
 
+/* The instance's seeds of directional() (rt->seeds, n_reals + 1) for the derivative in time:
+ * all zero but the time's 1 and the inputs' slopes, and with along_states each state's its
+ * derivative (the total derivative, fmi2GetRealOutputDerivatives) or not (the partial one,
+ * Rosenbrock23's df/dt). */
+double *time_seeds(ModelInstance *m, int along_states);
+
 /* The earliest time event after m->time (a time event's threshold, a sample's next instant);
  * INFINITY if there is none. */
 double next_time_event(ModelInstance *m);
