@@ -1268,10 +1268,9 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
  * the states whose start is given (a start it computes is no known); refused with a message
  * where model.c has none. */
 /* The seeds of model.c's directional function, all zero: one slot per Real and one more, the
- * time's (model.h: directional); NULL, with a message naming `function`, when out of memory. */
-/* The instance's seeds of directional(), all zero: its own memory, not the importer's
- * allocateMemory (an importer's callback can cost more than the derivatives: fmpy's goes through
- * Python, about 1 us for each allocation and each free). */
+ * time's (model.h: directional).  The instance's own memory, not the importer's allocateMemory
+ * at every call: an importer's callback can cost more than the derivatives (fmpy's goes
+ * through Python, about 1 us for each allocation and each free). */
 static double *directional_seeds(ModelInstance *m) {
     double *dv = RUNTIME(m)->seeds;
     memset(dv, 0, (MODEL.n_reals + 1) * sizeof(double));
