@@ -812,7 +812,8 @@ def test_corpus_models_pass_fmpy_validation(corpus_fmu, model, fmi):
 
 # The models whose C uses what the others do not add (functions with several or array outputs
 # and their accessors, algorithm functions with events, enumerations, initial values of
-# discrete variables, run-time subscripts, outputs sized by the inputs' sizes, mixed blocks,
+# discrete variables, run-time subscripts, outputs sized by the inputs' sizes, mixed blocks and
+# their search,
 # the ranges of Reals and Integers, for-statements counted either way, the initialisation's
 # directional derivatives, the relations of algebraic loops).
 STRICT = ["FunctionOutputTests.Polar", "FunctionOutputTests.ArrayThenScalar",
@@ -820,7 +821,8 @@ STRICT = ["FunctionOutputTests.Polar", "FunctionOutputTests.ArrayThenScalar",
           "EnumerationTests.ModeSwitch", "InitialDiscreteTests.Thermostat", "ArrayTests.RowOfTable",
           "MslNeedsTests.RootsOfTheInputsSize", "MslNeedsTests.IdealDiodeHalfWave",
           "ExtrapolationTests.Ramp", "ParameterTests.Ranges", "ForLoopTests.CountedDown",
-          "InitialisationTests.SteadyStateOfInput", "MslNeedsTests.RelaxationOscillator"]
+          "InitialisationTests.SteadyStateOfInput", "MslNeedsTests.RelaxationOscillator",
+          "MslNeedsTests.TwoFrictionsOnOneShaft"]
 
 
 @pytest.mark.parametrize("fmi", [2, 3])

@@ -511,14 +511,48 @@ def test_a_boolean_in_an_algebraic_loop_is_iterated_to_its_fixed_point(corpus_fm
 
 def test_a_mixed_block_without_a_fixed_point_fails_naming_it(corpus_fmu):
     """off = s < 0 with s = 1 + t where off and -1 - t where not: no state is consistent; the
-    FMU stops at the initialization, naming the block, the variable and the iterations."""
+    FMU stops at the initialization, naming the block and the variable, after the iterations
+    and the search over off's two values."""
     from fmpy import simulate_fmu
     log = []
     with pytest.raises(Exception, match="failed with status 3"):
         simulate_fmu(corpus_fmu("MslNeedsTests.MixedBlockWithoutAFixedPoint"), stop_time=1.0,
                      logger=lambda *args: log.append(args[-1].decode()))
-    assert any(re.search(r"mixed block 1 \(\S*MslNeedsTests\.mo:\d+\): off still change "
-                         r"after 20 iterations at t = 0", m) for m in log), log
+    assert any(re.search(r"mixed block 1 \(\S*MslNeedsTests\.mo:\d+\): no combination of off "
+                         r"gives Reals that are solvable and give those values again, at t = 0",
+                         m) for m in log), log
+
+
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_a_mixed_block_whose_discretes_as_they_are_leave_it_singular_finds_its_mode(
+        corpus_fmu, interface):
+    """Two stick-slip elements on one shaft (LossyGearDemo2's gear and bearing friction in
+    small): both stuck, as they start, gives the shaft's acceleration twice and leaves the split
+    of the load open, a singular linear block.  The search over the Booleans the Reals decide
+    finds the one consistent mode, both sliding: a = (L - T1 - T2)/J, each element at its
+    friction torque, with L = 10 + t, T1 = 0.5, T2 = 4, J = 2."""
+    from fmpy import simulate_fmu
+    r = simulate_fmu(corpus_fmu("MslNeedsTests.TwoFrictionsOnOneShaft"), fmi_type=interface,
+                     stop_time=1.0, output_interval=0.125,
+                     output=["a", "tau1", "tau2", "start1", "start2"])
+    np.testing.assert_allclose(r["a"], (10 + r["time"] - 0.5 - 4) / 2, rtol=1e-14)
+    assert np.all(r["tau1"] == 0.5) and np.all(r["tau2"] == 4.0)
+    assert np.all(r["start1"]) and np.all(r["start2"])
+
+
+def test_a_mixed_block_with_no_consistent_mode_fails_naming_its_booleans(corpus_fmu):
+    """The two elements under a load of 3 N m, less than both friction torques together and more
+    than either alone: both stuck is singular, and every other mode gives a path parameter
+    below its threshold; the FMU stops at the initialization, naming the block, its Booleans
+    and the first failure (the singular block)."""
+    from fmpy import simulate_fmu
+    log = []
+    with pytest.raises(Exception, match="failed with status 3"):
+        simulate_fmu(corpus_fmu("MslNeedsTests.TwoFrictionsOnOneShaft"), stop_time=1.0,
+                     start_values={"L0": 3.0}, logger=lambda *args: log.append(args[-1].decode()))
+    assert any(re.search(r"mixed block 1 \(\S*MslNeedsTests\.mo:\d+.*\): no combination of "
+                         r"start1, start2 gives Reals .* at t = 0; the first try: linear block 1 "
+                         r".*singular", m) for m in log), log
 
 
 @pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
@@ -558,9 +592,10 @@ def test_pre_of_a_boolean_from_an_initial_equation(corpus_fmu, interface, pre_y_
 @pytest.mark.slow
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
 @pytest.mark.parametrize("model", ["IdealDiodeHalfWave", "RootsOfTheInputsSize",
-                                   "OutputSizedByAParameter", "RelaxationOscillator"])
+                                   "OutputSizedByAParameter", "RelaxationOscillator",
+                                   "TwoFrictionsOnOneShaft"])
 def test_the_c_these_constructs_take_is_clean_under_valgrind(corpus_fmu, model, tmp_path):
-    """The mixed block's loop, the outputs sized by the inputs (VLAs sized in the accessors),
+    """The mixed block's loop and its search, the outputs sized by the inputs (VLAs sized in the accessors),
     the element loops of whole-vector assignments and a loop solved on its pieces (Newton's
     workspace holds the guess and the best piece's root beside the Jacobian): no memory
     error, no leak."""

@@ -27,6 +27,8 @@ _C_MATH = {"abs": "fabs", "sqrt": "sqrt", "sin": "sin", "cos": "cos", "tan": "ta
 _C_INT_MATH = {"abs": "int_abs", "min": "int_min", "max": "int_max", "sign": "int_sign",
                "div": "int_div", "mod": "int_mod", "rem": "int_rem"}
 _C_RELATION = {"<": "lt", "<=": "le", ">": "gt", ">=": "ge"}
+# A mixed block whose Reals decide more Booleans than this is not searched (2^n combinations).
+MIXED_SEARCH_LIMIT = 10
 _ARRAY = {ir.REAL: "r", ir.INTEGER: "i", ir.BOOLEAN: "b", ir.OBJECT: "objects"}
 _C_TYPE = {ir.REAL: "double", ir.INTEGER: "int", ir.BOOLEAN: "int", ir.STRING: "const char *",
            ir.OBJECT: "void *"}
@@ -123,9 +125,14 @@ class CModel:
         self.c_sources: list = []   # the C files of the external functions it calls
         self._function_names = CNames()
         self._local_names = CNames()     # of the function being printed
+        self._labels = CNames()          # goto labels, unique in model.c
         self.used_accessors: list = []   # (function name, output, element) read one by one
 
     # ---- types ----
+    def _label(self, text: str) -> str:
+        """A C label made from text, not given before."""
+        return self._labels(object(), text)
+
     def type_of(self, e, local_types=None) -> str:
         if isinstance(e, ir.Const):
             return e.type
@@ -795,7 +802,8 @@ class CModel:
                        "    int bad_subscript = 0;", "    (void)dv;"] + body +
             [_subscript_check("    ", "directional derivatives"), "    return MODEL_OK;", "}", ""])
 
-    def solve_call(self, block: NonlinearBlock, indent: str) -> list:
+    def solve_call(self, block: NonlinearBlock, indent: str,
+                   on_failure: str = "return MODEL_ERROR;") -> list:
         n = len(block.tearing)
         places = sorted({str(eq.location) for eq in block.residuals + [a.equation for a in block.inner]})
         description = f"{block.index} ({', '.join(places[:3])}{', ...' if len(places) > 3 else ''})"
@@ -816,13 +824,15 @@ class CModel:
                 [f"{indent}    static const double nominal[{n}] = {{{nominal}}};"]) + [
                 f"{indent}    static const char *const names[{n}] = {{{names}}};",
                 f"{indent}    double x[{n}] = {{{guess}}};",
-                f"{indent}    if ({solve} != MODEL_OK) return MODEL_ERROR;",
+                f"{indent}    if ({solve} != MODEL_OK) {on_failure}",
                 f"{indent}}}"]
 
-    def steps(self, steps: list, indent: str = "    ", set_pre=(), checks=()) -> list:
+    def steps(self, steps: list, indent: str = "    ", set_pre=(), checks=(),
+              on_failure: str = "return MODEL_ERROR;") -> list:
         """C of the steps; set_pre: variables whose pre() is set with them (initialization);
         each of the index reduction's selection checks follows the step that computes the
-        last variable it needs."""
+        last variable it needs; on_failure: the C statement where one fails (a mixed block's
+        search goes on to its next combination)."""
         after = {}
         for check in checks:
             needs = {n.name if isinstance(n, ir.Ref) else derivative_name(n.name)
@@ -832,43 +842,54 @@ class CModel:
             after.setdefault(last, []).append(check)
         lines = []
         for check in after.get(-1, []):
-            lines += self.selection_check(check, indent)
+            lines += self.selection_check(check, indent, on_failure)
         for k, step in enumerate(steps):
             if isinstance(step, Assignment):
                 lines += self.assignment(step, indent, set_pre)
             elif isinstance(step, MixedBlock):
-                lines += self.mixed_block(step, indent, set_pre)
+                lines += self.mixed_block(step, indent, set_pre, on_failure)
             else:
-                lines += self.solve_call(step, indent)
+                lines += self.solve_call(step, indent, on_failure)
             for check in after.get(k, []):
-                lines += self.selection_check(check, indent)
+                lines += self.selection_check(check, indent, on_failure)
         return lines
 
-    def mixed_block(self, block: MixedBlock, indent: str, set_pre=()) -> list:
+    def mixed_block(self, block: MixedBlock, indent: str, set_pre=(),
+                    on_failure: str = "return MODEL_ERROR;") -> list:
         """C of a MixedBlock: its Reals with the discretes as they are, then the discretes,
         again while a discrete changes (at most MIXED_ITERATIONS times); where they still
-        change, again with one change at a time (below); then an error naming them.  Between
-        events its relations are frozen and one pass is all."""
+        change, again with one change at a time (below); where that fails too, or the Reals
+        cannot be solved, a search over the Booleans the Reals decide (mixed_search); then an
+        error naming them.  Between events its relations are frozen and one pass is all."""
         names = [a.target for a in block.discretes]
         places = sorted({str(a.equation.location) for a in block.discretes})
         description = f"{block.index} ({', '.join(places[:3])}{', ...' if len(places) > 3 else ''})"
         inner = indent + "        "
-        remember = [f"{inner}was_{k} = {self.var(n)};" for k, n in enumerate(names)]
-        changed = " || ".join(f"{self.var(n)} != was_{k}" for k, n in enumerate(names))
-        sweep = (self.steps(block.steps, inner, set_pre) + remember
-                 + [line for a in block.discretes for line in self.assignment(a, inner, set_pre)]
-                 + [f"{inner}changed = {changed};"])
+        # The discretes of the Reals: the first that changed keeps its new value in a cycle
+        # (below); the search sets each combination of them.
+        reals = set().union(*map(_targets, block.steps))
+        of_reals = [(k, a) for k, a in enumerate(block.discretes)
+                    if any(isinstance(n, (ir.Ref, ir.Der)) and
+                           (n.name if isinstance(n, ir.Ref) else derivative_name(n.name)) in reals
+                           for n in ir.walk(a.value))]
+        searched = (0 < len(of_reals) <= MIXED_SEARCH_LIMIT
+                    and all(self.slots[a.target].type == ir.BOOLEAN for _, a in of_reals))
+        label = self._label(f"mixed_{block.index}_search") if searched else ""
+        failed = f"goto {label};" if searched else on_failure
+
+        def sweep(indent, on_failure):
+            remember = [f"{indent}was_{k} = {self.var(n)};" for k, n in enumerate(names)]
+            changed = " || ".join(f"{self.var(n)} != was_{k}" for k, n in enumerate(names))
+            return (self.steps(block.steps, indent, set_pre, on_failure=on_failure) + remember
+                    + [line for a in block.discretes for line in self.assignment(a, indent, set_pre)]
+                    + [f"{indent}changed = {changed};"])
+
         # A cycle of the sweep above: every discrete computed from the same Reals, so that
         # one that only follows the others (a clutch's `locked = not (startForward or
         # startBackward ...)`) is never in the Reals' solution with the others as they are
         # then.  So: the first discrete of the Reals that changed keeps its new value, the
         # later ones their old, the ones of discretes alone are computed from those, and the
         # Reals are solved again (a Gauss-Seidel iteration over the discretes).
-        reals = set().union(*map(_targets, block.steps))
-        of_reals = [(k, a) for k, a in enumerate(block.discretes)
-                    if any(isinstance(n, (ir.Ref, ir.Der)) and
-                           (n.name if isinstance(n, ir.Ref) else derivative_name(n.name)) in reals
-                           for n in ir.walk(a.value))]
         first_only = []
         for position, (k, a) in enumerate(of_reals[:-1]):
             back = [f"{self.var(b.target)} = was_{j};" for j, b in of_reals[position + 1:]]
@@ -878,33 +899,73 @@ class CModel:
             first_only.append(f"{inner}{'if' if position == 0 else 'else if'} "
                               f"({self.var(a.target)} != was_{k}) {{ {' '.join(back)} }}")
         followers = {k for k, _ in of_reals}
-        first_only += [line for k, a in enumerate(block.discretes) if k not in followers
-                       for line in self.assignment(a, inner, set_pre)]
+        follow = [line for k, a in enumerate(block.discretes) if k not in followers
+                  for line in self.assignment(a, inner, set_pre)]
         declared = ", ".join(f"was_{k} = {self.var(n)}" for k, n in enumerate(names))
         more = (f" (and {len(names)} times as many, one change at a time)" if len(names) > 1
                 else "")
-        return ([f"{indent}{{   /* mixed block {block.index}: {c_comment(', '.join(names))} "
+        lines = [f"{indent}{{   /* mixed block {block.index}: {c_comment(', '.join(names))} "
                  "from their equations, the Reals with them as they are; again while they "
                  "change */",
-                 f"{indent}    int mixed_iterations = 0, changed, {declared};",
-                 f"{indent}    do {{"]
-                + sweep
-                + [f"{indent}    }} while (changed && ++mixed_iterations < MIXED_ITERATIONS);"]
-                + ([f"{indent}    if (changed) {{   /* a cycle: one change at a time */",
-                    f"{indent}      mixed_iterations = 0;",
-                    f"{indent}      do {{"] + first_only + sweep
-                   + [f"{indent}      }} while (changed && ++mixed_iterations < "
-                      f"{len(names)} * MIXED_ITERATIONS);",
-                      f"{indent}    }}"] if len(names) > 1 else [])
-                + [f"{indent}    if (changed) {{",
-                   f"{indent}        model_log_error(m, \"mixed block %s: %s still change after "
-                   f"%d iterations{more} at t = %.17g\", {c_string(description)}, "
-                   f"{c_string(', '.join(names))}, MIXED_ITERATIONS, m->time);",
-                   f"{indent}        return MODEL_ERROR;",
-                   f"{indent}    }}",
-                   f"{indent}}}"])
+                 f"{indent}    int mixed_iterations = 0, changed{' = 0' if searched else ''}, {declared};"]
+        if searched:
+            entry = " | ".join(f"({self.var(a.target)} ? {1 << bit}u : 0u)"
+                               for bit, (_, a) in enumerate(of_reals))
+            lines += [f"{indent}    const unsigned entry = {entry};",
+                      f"{indent}    mixed_trials_begin(m);"]
+        lines += ([f"{indent}    do {{"] + sweep(inner, failed)
+                  + [f"{indent}    }} while (changed && ++mixed_iterations < MIXED_ITERATIONS);"])
+        if len(names) > 1:
+            lines += ([f"{indent}    if (changed) {{   /* a cycle: one change at a time */",
+                       f"{indent}      mixed_iterations = 0;",
+                       f"{indent}      do {{"] + first_only + follow + sweep(inner, failed)
+                      + [f"{indent}      }} while (changed && ++mixed_iterations < "
+                         f"{len(names)} * MIXED_ITERATIONS);",
+                         f"{indent}    }}"])
+        if not searched:
+            return lines + [
+                f"{indent}    if (changed) {{",
+                f"{indent}        model_log_error(m, \"mixed block %s: %s still change after "
+                f"%d iterations{more} at t = %.17g\", {c_string(description)}, "
+                f"{c_string(', '.join(names))}, MIXED_ITERATIONS, m->time);",
+                f"{indent}        {on_failure}",
+                f"{indent}    }}",
+                f"{indent}}}"]
+        deep = inner + "        "
+        assume = [f"{deep}{self.var(a.target)} = (combination & {1 << bit}u) != 0;"
+                  for bit, (_, a) in enumerate(of_reals)]
+        assume += [f"{deep}m->pre_b[{self.slots[a.target].vr}] = {self.slots[a.target].macro};"
+                   for _, a in of_reals if a.target in set_pre]
+        follow_deep = [line for k, a in enumerate(block.discretes) if k not in followers
+                       for line in self.assignment(a, deep, set_pre)]
+        decided = ", ".join(a.target for _, a in of_reals)
+        return (lines + [
+            f"{indent}    if (changed) {{",
+            f"{indent}    {label}: ;   /* no fixed point from the discretes as they were, or the Reals",
+            f"{indent}       * not solvable with them: every combination of {c_comment(decided)}",
+            f"{indent}       * (the Booleans the Reals decide), the fewest changes first, until one",
+            f"{indent}       * whose Reals are solvable gives those Booleans again */",
+            f"{indent}        int found = 0;",
+            f"{indent}        for (unsigned changes = 0; changes <= {len(of_reals)} && !found; changes++) {{",
+            f"{indent}          for (unsigned combination = 0; combination < {1 << len(of_reals)}u "
+            "&& !found; combination++) {",
+            f"{deep}if (mixed_changes(combination, entry) != changes) continue;"]
+            + assume + follow_deep + sweep(deep, f"goto {label}_next;") + [
+            f"{deep}found = !changed;",
+            f"{indent}          {label}_next: ;",
+            f"{indent}          }}",
+            f"{indent}        }}",
+            f"{indent}        if (!found) {{",
+            f"{indent}            mixed_trials_end(m);",
+            f"{indent}            mixed_search_failed(m, {c_string(description)}, "
+            f"{c_string(decided)});",
+            f"{indent}            {on_failure}",
+            f"{indent}        }}",
+            f"{indent}    }}",
+            f"{indent}    mixed_trials_end(m);",
+            f"{indent}}}"])
 
-    def selection_check(self, check, indent: str) -> list:
+    def selection_check(self, check, indent: str, on_failure: str = "return MODEL_ERROR;") -> list:
         """C that stops where the index reduction's static choice of dummy derivatives at one
         level (index_reduction.SelectionCheck) is no longer the well-conditioned one."""
         n, columns = len(check.equations), len(check.columns)
@@ -921,7 +982,7 @@ class CModel:
                 f"{indent}    int pivots[{n}];",
                 f"{indent}    if (check_state_selection(m, {c_string(places)}, {n}, {check.fixed}, "
                 f"{columns - n}, "
-                "jacobian, scales, candidates, work, pivots) != MODEL_OK) return MODEL_ERROR;",
+                f"jacobian, scales, candidates, work, pivots) != MODEL_OK) {on_failure}",
                 f"{indent}}}"]
 
     def start_checks(self, checks, indent: str = "    ") -> list:

@@ -27,7 +27,10 @@ void model_log_error(ModelInstance *m, const char *format, ...) {
     RuntimeData *rt = RUNTIME(m);
     va_list args;
     va_start(args, format);
-    if (rt->quiet) {
+    if (rt->trying) {   /* a mixed block's trial: it goes on to the next one */
+        if (rt->trial_message[0] == '\0')
+            vsnprintf(rt->trial_message, sizeof(rt->trial_message), format, args);
+    } else if (rt->quiet) {
         /* The integrator may retry with a smaller step: keep the message for its report if the
          * step is discarded, the first one of the try (the cause; what follows are its effects). */
         char buffer[sizeof(rt->message)];

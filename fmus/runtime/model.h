@@ -298,6 +298,16 @@ typedef int (*JacobianFunction)(ModelInstance *m, double *jacobian);
 int solve_linear(ModelInstance *m, size_t slot, const char *description, size_t n, double *x,
                  const char *const *names, ResidualFunction residual, JacobianFunction jacobian);
 
+/* A mixed block's trials (newton.c): between mixed_trials_begin and mixed_trials_end (nested
+ * blocks count) a model error is kept, the first one, instead of being logged, since the block
+ * goes on to its next trial; mixed_search_failed logs that no combination of the Booleans
+ * `decided` (the block's search) gave a solvable, consistent state, with the error of the first
+ * trial.  mixed_changes: how many of the bits of two combinations differ. */
+void mixed_trials_begin(ModelInstance *m);
+void mixed_trials_end(ModelInstance *m);
+void mixed_search_failed(ModelInstance *m, const char *description, const char *decided);
+unsigned mixed_changes(unsigned a, unsigned b);
+
 /* Index reduction (index_reduction.c).  check_state_selection: jacobian is n x (n +
  * n_alternatives), row major, the derivatives of n differentiated equations with respect to
  * the n dummy derivatives chosen (the last n - n_fixed of which are weighed against the

@@ -371,3 +371,25 @@ failed:
     residual(m, x, f);
     return MODEL_ERROR;
 }
+
+void mixed_trials_begin(ModelInstance *m) {
+    RuntimeData *rt = RUNTIME(m);
+    if (rt->trying++ == 0) rt->trial_message[0] = '\0';
+}
+
+void mixed_trials_end(ModelInstance *m) {
+    RUNTIME(m)->trying--;
+}
+
+void mixed_search_failed(ModelInstance *m, const char *description, const char *decided) {
+    RuntimeData *rt = RUNTIME(m);
+    model_log_error(m, "mixed block %s: no combination of %s gives Reals that are solvable and "
+                    "give those values again, at t = %.17g%s%s", description, decided, m->time,
+                    rt->trial_message[0] ? "; the first try: " : "", rt->trial_message);
+}
+
+unsigned mixed_changes(unsigned a, unsigned b) {
+    unsigned count = 0;
+    for (unsigned bits = a ^ b; bits; bits &= bits - 1) count++;
+    return count;
+}

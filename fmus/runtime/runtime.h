@@ -159,6 +159,10 @@ typedef struct {
      * becomes part of the message that reports a discarded step (cosimulation.c). */
     int quiet;
     char message[1024];
+    /* Inside a mixed block's trials (mixed_trials_begin, newton.c), how deep: a model error is
+     * kept in trial_message, the first one, and not logged. */
+    int trying;
+    char trial_message[1024];
     /* a runtime service called by the model (sample_tick, delayed) found a value it cannot take,
      * and logged it: the evaluation fails */
     int service_failed;

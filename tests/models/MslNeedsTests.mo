@@ -217,6 +217,31 @@ package MslNeedsTests "Constructs that examples of the Modelica Standard Library
     locked = not (forward or backward);
   end TwoSwitchesAndAFollower;
 
+  model TwoFrictionsOnOneShaft
+    "LossyGearDemo2's situation in small: two stick-slip elements on one shaft, each stuck (a = 0, its torque tau = sa free) or sliding forward (tau its limit, a = sa - limit); both stuck is singular (a given twice, the split of the load open), so the sweep from the start fails; the only consistent state is both sliding, a = (L - T1 - T2)/J"
+    parameter Real J(unit = "kg.m2") = 2 "Inertia of the shaft";
+    parameter Real T1(unit = "N.m") = 0.5 "Friction torque of element 1";
+    parameter Real T2(unit = "N.m") = 4 "Friction torque of element 2";
+    parameter Real L0(unit = "N.m") = 10 "Load torque at t = 0 (rising by 1 N.m/s)";
+    Real L(unit = "N.m") "Load torque";
+    Real a(unit = "rad/s2") "Acceleration of the shaft";
+    Real tau1(unit = "N.m"), tau2(unit = "N.m") "Friction torques";
+    Real sa1(unit = "N.m"), sa2(unit = "N.m") "Path parameters of the elements' characteristics";
+    Boolean start1(start = false), start2(start = false) "Element k slides forward";
+    Boolean locked1(start = true), locked2(start = true) "Element k is stuck (both are, as they start)";
+  equation
+    L = L0 + time;
+    J*a = L - tau1 - tau2;
+    a = if locked1 then 0 else sa1 - T1;
+    tau1 = if locked1 then sa1 else T1;
+    a = if locked2 then 0 else sa2 - T2;
+    tau2 = if locked2 then sa2 else T2;
+    start1 = sa1 > T1;
+    start2 = sa2 > T2;
+    locked1 = not start1;
+    locked2 = not start2;
+  end TwoFrictionsOnOneShaft;
+
   model OnOffFromItsPre
     "Blocks.Logical.OnOffController: y = pre(y) and (u < r + b/2) or (u < r - b/2), a Boolean no when-clause assigns, with the initial equation pre(y) = pre_y_start"
     parameter Boolean pre_y_start = true "Value of pre(y) at initial time";
