@@ -262,3 +262,19 @@ def test_parameter_with_fixed_false_and_a_binding_is_diagnosed():
     with pytest.warns(ModelWarning, match="T_final_half has fixed = false and a binding: it is "
                       "solved from its binding"):
         translate(SOURCE, "InitialisationTests.FinalTemperature")
+
+
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_an_assert_in_a_when_clause_on_initial_is_checked_at_the_initialization(fmu, interface):
+    """`when initial() then assert(x > 0.5, ...)`, as Translational.Components.
+    MassWithStopAndFriction checks its start: with x0 = 1 the run goes on past t = ln 2, where
+    x = exp(-t) falls below 0.5 (the when-clause fired once); with x0 = 0.25 the initialization
+    fails with the assertion's message."""
+    result, log = simulate_logged(fmu("AssertAtInitial"), fmi_type=interface, stop_time=2.0,
+                                  output_interval=0.25, output=["x"], relative_tolerance=1e-10)
+    assert result is not None, log
+    np.testing.assert_allclose(result["x"], np.exp(-result["time"]), rtol=1e-6)
+    assert result["x"][-1] < 0.5
+    result, log = simulate_logged(fmu("AssertAtInitial"), fmi_type=interface, stop_time=2.0,
+                                  start_values={"x0": 0.25})
+    assert result is None and "x must start above 0.5" in log, log

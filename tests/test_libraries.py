@@ -7,6 +7,7 @@ import os
 import xml.etree.ElementTree as ET
 import zipfile
 
+import numpy as np
 import pytest
 
 from fmus import settings
@@ -270,3 +271,67 @@ def test_a_librarys_function_that_returns_from_a_loop_builds(library):
     expected = {0.0: 0, 0.1: 0, 0.3: 2, 0.4: 2, 0.6: 1, 0.9: 1}
     for t, k in expected.items():
         assert r["k"][int(round(t / 0.1))] == k, (t, r)
+
+
+SLIDER = '''within Lib.Parts;
+model Slider "MassWithStopAndFriction's shape: its base nested in it, encapsulated"
+  extends Base;
+  parameter Real m = 2 "mass";
+  encapsulated partial model Base "the position s by extends, and a stop"
+    import Lib.Parts.Rigid;
+    extends Rigid(s(start = 1, fixed = true));
+    parameter Real smax = 10 "stop";
+    Boolean atStop "s at its stop";
+  protected
+    constant Real unit = 1;
+  equation
+    atStop = s >= smax*unit;
+    annotation (Documentation(info = "<html>base</html>"));
+  end Base;
+  Real v(start = 0, fixed = true) "velocity";
+equation
+  der(s) = v;
+  m*der(v) = 4;
+end Slider;
+'''
+RIGID = '''within Lib.Parts;
+partial model Rigid "a position"
+  Real s "position";
+end Rigid;
+'''
+
+
+def test_an_encapsulated_class_its_enclosing_class_extends_is_given_to_rumoca_inlined():
+    """nested_classes.rewrite: the `extends Base;`, Base's header and its annotation blanked,
+    its `end Base;` written as `public`, every other line as it was; a nested class that is
+    not encapsulated, or that the enclosing class also names elsewhere, is left alone."""
+    from fmus.frontend import nested_classes
+    text, names = nested_classes.rewrite("Slider.mo", SLIDER)
+    assert names == ["Lib.Parts.Slider.Base"]
+    assert text.count("\n") == SLIDER.count("\n")
+    lines, before = text.splitlines(), SLIDER.splitlines()
+    assert [k for k, (a, b) in enumerate(zip(lines, before)) if a != b] == [2, 4, 13, 14]
+    assert lines[2].strip() == lines[4].strip() == lines[13].strip() == ""
+    assert lines[14].strip() == "public"
+    plain = SLIDER.replace("  encapsulated partial model", "  partial model")
+    assert nested_classes.rewrite("Slider.mo", plain) == (plain, [])
+    named = SLIDER.replace("  parameter Real m = 2", "  Base.unit m = 2")
+    assert nested_classes.rewrite("Slider.mo", named) == (named, [])
+
+
+@pytest.mark.slow
+def test_a_librarys_class_that_extends_the_encapsulated_class_it_nests_builds(library):
+    """rumoca 0.10.2 refuses Base's reference to s, which Base has by its own extends, once
+    Slider extends Base (the MSL's MassWithStopAndFriction, in Translational.Examples.Friction);
+    the build gives it the copy with Base inlined: s = 1 + t^2 from m a = 4 with m = 2, and the
+    stop reached where s = 10, t = 3."""
+    _write(str(library / "lib"), {"Lib/Parts/Slider.mo": SLIDER, "Lib/Parts/Rigid.mo": RIGID})
+    _write(str(library / "user"), {"Use.mo": "model Use\n  Lib.Parts.Slider slider;\nend Use;\n"})
+    fmu = str(library / "Use.fmu")
+    assert main(["build", str(library / "user" / "Use.mo"), "Use", "-o", fmu,
+                 "--library", str(library / "lib")]) == 0
+    from fmpy import simulate_fmu
+    r = simulate_fmu(fmu, stop_time=4.0, output_interval=0.25, output=["slider.s", "slider.atStop"])
+    np.testing.assert_allclose(r["slider.s"], 1 + r["time"] ** 2, rtol=1e-6)
+    away = np.abs(r["time"] - 3.0) > 1e-6   # (the rows at the event: fmpy records both sides)
+    np.testing.assert_array_equal(r["slider.atStop"][away], r["time"][away] > 3.0)

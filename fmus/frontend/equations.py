@@ -150,8 +150,14 @@ class Equations:
             for node in nodes:
                 conditions.append(self.expr(node, ctx))
                 indices.append(len(conditions) - 1)
+            at_initial = (len(indices) == 1 and isinstance(conditions[indices[0]], ir.Phase)
+                          and conditions[indices[0]].name == "initial")
             actions = []
             for item in branch["equations"]:
+                if at_initial and tag(item)[0] == "Assert":
+                    # fires once, at the initialization: an assertion of the initial equations
+                    self.initial_when_assertions.append(self.assertion(tag(item)[1], True))
+                    continue
                 actions += self.when_actions(item, ctx, None)
             branches.append((tuple(indices), tuple(actions)))
         return ir.WhenClause(branches, where)

@@ -23,7 +23,7 @@ import rumoca
 
 from .. import filesystem, ir, settings
 from ..errors import ModelError, ModelWarning
-from . import classes, modifiers, nested_returns, object_parameters
+from . import classes, modifiers, nested_classes, nested_returns, object_parameters
 from . import libraries as libraries_module
 from .nodes import (
     Sources,
@@ -142,6 +142,8 @@ def _rumoca(path: str, model_name: str, files: list, original, roots=None, subse
         except rumoca.RumocaError as exc:
             balance = re.search(r"unbalanced model: (\d+) equations, (\d+) unknowns", str(exc))
             if not balance:
+                if subset is not None and _NESTED_CLASS in str(exc):
+                    raise _NestedClassReference() from None
                 if subset is not None and _LOOKUP_FAILED.search(str(exc)):
                     raise _SubsetFailed() from None
                 problem = ("resolve/parse failed" in str(exc) and
@@ -194,6 +196,15 @@ class _SubsetFailed(Exception):
     """rumoca failed on the copy of the libraries: the build tries the whole libraries."""
 
 
+class _NestedClassReference(Exception):
+    """rumoca refused a nested class's reference to its own inherited member: the build tries
+    the copy with such classes inlined (fmus.frontend.nested_classes)."""
+
+
+# rumoca 0.10.2's message for it
+_NESTED_CLASS = "from a lexically nested class is not allowed"
+
+
 class _Miscounted(Exception):
     """rumoca counted more equations than unknowns where the copy has parameters bound to an
     external object: the build tries them rewritten (fmus.frontend.object_parameters)."""
@@ -225,14 +236,12 @@ def _rumoca_with_libraries(path: str, model_name: str, files: list, original,
     given = subset_files + ([] if inside is not None else source_files)
     texts = _object_parameters_rewritten(subset_files, universe)
     cache = libraries_module.ParseCache(cache_dir)
-    key = cache.key(f"{rumoca.version()} {object_parameters.VERSION} {nested_returns.VERSION}",
-                    model_name, path,
+    key = cache.key(f"{rumoca.version()} {object_parameters.VERSION} {nested_returns.VERSION} "
+                    f"{nested_classes.VERSION}", model_name, path,
                     {f: infos[f][0] for f in given if f in infos})
     kept = cache.get(key)
     if kept is not None:
-        flat, named, padded, rewritten = kept
-        used = {f: texts[f] for f in rewritten if f in texts}
-        used.update(_nested_returns_rewritten([f for f in rewritten if f not in texts], {}))
+        flat, named, padded, used = kept
         sources = []
         for fid, name in named:
             try:
@@ -241,8 +250,7 @@ def _rumoca_with_libraries(path: str, model_name: str, files: list, original,
             except OSError:
                 break
         else:
-            if len(used) == len(rewritten):
-                return flat, sources, padded, used
+            return flat, sources, padded, used
 
     def on_copy(rewritten: dict):
         subset = libraries_module.Subset(subset_files, library_roots, rewritten)
@@ -261,8 +269,16 @@ def _rumoca_with_libraries(path: str, model_name: str, files: list, original,
             except _Miscounted:   # (raised only before the objects' rewrite: may_rewrite)
                 tried.add("objects")
                 used = {**used, **texts}
+            except _NestedClassReference:
+                inlined = ({} if "nested" in tried else
+                           _rewritten(subset_files, used, "encapsulated",
+                                       nested_classes.rewrite))
+                tried.add("nested")
+                if not inlined:
+                    raise _SubsetFailed() from None
+                used = {**used, **inlined}
             except ModelError as exc:
-                returns = (_nested_returns_rewritten(subset_files, used)
+                returns = (_rewritten(subset_files, used, "return", nested_returns.rewrite)
                            if _NESTED_RETURN in str(exc) and "returns" not in tried else {})
                 if not returns:
                     raise
@@ -270,7 +286,7 @@ def _rumoca_with_libraries(path: str, model_name: str, files: list, original,
                 used = {**used, **returns}
     except _SubsetFailed:
         return _rumoca(path, model_name, files, original, library_roots) + ({},)
-    cache.put(key, flat, [(fid, name) for fid, name, _ in sources], padded, sorted(used))
+    cache.put(key, flat, [(fid, name) for fid, name, _ in sources], padded, used)
     return flat, sources, padded, used
 
 
@@ -278,14 +294,15 @@ def _rumoca_with_libraries(path: str, model_name: str, files: list, original,
 _NESTED_RETURN = "a non-guarded nested return"
 
 
-def _nested_returns_rewritten(files: list, texts: dict) -> dict:
-    """{path: text} of the library files among `files` (as in texts where given) with a
-    function whose loop returns, as rumoca is given them (fmus.frontend.nested_returns)."""
+def _rewritten(files: list, texts: dict, word: str, rewrite) -> dict:
+    """{path: text} of the library files among `files` (as in texts where given) that contain
+    `word` and that `rewrite(path, text)` -> (text, names rewritten) changes, as rumoca is given
+    them (fmus.frontend.nested_returns, fmus.frontend.nested_classes)."""
     rewritten = {}
     for path in files:
         text = texts.get(path) or read_source(path)
-        if text is not None and "return" in text:
-            new, names = nested_returns.rewrite(path, text)
+        if text is not None and word in text:
+            new, names = rewrite(path, text)
             if names:
                 rewritten[path] = new
     return rewritten

@@ -400,8 +400,8 @@ class ParseCache:
         return digest.hexdigest()[:40]
 
     def get(self, key: str):
-        """(flat, [(source id, path)], padded, [paths of the files rumoca was given rewritten])
-        kept under key, or None."""
+        """(flat, [(source id, path)], padded, {path: text} of the files rumoca was given
+        rewritten) kept under key, or None."""
         if not self.directory:
             return None
         try:
@@ -412,7 +412,7 @@ class ParseCache:
         except (OSError, ValueError, KeyError):
             return None
 
-    def put(self, key: str, flat: dict, sources: list, padded: bool, rewritten: list):
+    def put(self, key: str, flat: dict, sources: list, padded: bool, rewritten: dict):
         if not self.directory:
             return
         try:

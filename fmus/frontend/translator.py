@@ -41,6 +41,8 @@ class Translator(Declarations, Equations, Algorithms, ExternalFunctions, Express
         self.n_algorithm_conditions = 0
         self.initial_algorithm_conditions: set = set()   # of them, those that read initial()
         self.terminate_messages: list = []
+        # the assert()s of when-clauses on initial(): checked at the initialization
+        self.initial_when_assertions: list = []
         self.structural: set = set()   # parameters whose values the translation used
         self._local_sources: dict = {}  # inputs of algorithm functions -> what they read
         self.strings: dict = {}         # String parameters and constants: name -> declaration
@@ -145,7 +147,7 @@ class Translator(Declarations, Equations, Algorithms, ExternalFunctions, Express
         assertions = [self.assertion(a, False) for a in flat.get("assert_equations") or []]
         assertions += [self.assertion(a, True)
                        for a in flat.get("initial_assert_equations") or []]
-        assertions += checks
+        assertions += checks + self.initial_when_assertions
         for var in self.variables.values():
             if var.variability == "parameter" and var.binding is not None \
                     and var.fixed is not False:   # with fixed = false, an initial equation

@@ -165,5 +165,15 @@ initialisation's derivatives are refused in Initialization Mode, naming ramps.</
     x[2] = 5;
     annotation(Documentation(info = "<html><p>x = {exp(-t), 5 exp(-t)}.</p></html>"));
   end PerElementFixed;
+  model AssertAtInitial "Translational.Components.MassWithStopAndFriction's check of its start: an assert() in a when-clause on initial()"
+    parameter Real x0 = 1 "Start value";
+    Real x(start = x0, fixed = true) "exp(-t) x0: below 0.5 from t = ln(2 x0)";
+  equation
+    der(x) = -x;
+    when initial() then
+      assert(x > 0.5, "x must start above 0.5");
+    end when;
+    annotation(Documentation(info = "<html><p>The when-clause fires once, at the initialization: the assertion holds there for x0 = 1 and is not checked again, when x has decayed below 0.5.</p></html>"));
+  end AssertAtInitial;
   annotation(Documentation(info = "<html><p>Test models of the initialization problem.</p></html>"));
 end InitialisationTests;
