@@ -142,6 +142,20 @@ def test_fixed_step_methods_step_to_time_events(corpus_fmu, method):
 
 
 @pytest.mark.parametrize("interface", INTERFACES)
+def test_a_relation_first_evaluated_at_an_event_has_its_crossing_seen(corpus_fmu, interface):
+    """`moving = started and v > 0`: v > 0 is evaluated only once started (t = 0.5), where
+    v = 0 and it is false; its indicator must not be exactly 0 before that (CVode deactivates
+    such a root function and then misses its crossing, and moving stayed false in ME, as the
+    MSL's MassWithStopAndFriction's mode did), so moving is true right after 0.5 and v = t - 0.5."""
+    r = simulate(corpus_fmu("EventTests.RelationFirstEvaluatedLater"), interface, 1.0, step=0.125,
+                 output=["v", "moving"])
+    t = r["time"]
+    np.testing.assert_allclose(r["v"], np.clip(t - 0.5, 0, None), atol=1e-12)
+    keep = away(t, [0.5])
+    np.testing.assert_array_equal(r["moving"][keep], t[keep] > 0.5)
+
+
+@pytest.mark.parametrize("interface", INTERFACES)
 def test_every_form_of_a_time_relation(corpus_fmu, interface):
     """time >= T, time > T, T <= time ... change at T, and their when-clauses fire exactly at
     T (time > T too: at the event the relations take their values just after it)."""

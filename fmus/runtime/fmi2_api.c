@@ -14,6 +14,7 @@
  * error), fmi2Reset, fmi2SetFMUstate and fmi2FreeInstance lead on.
  *
  * Evaluation is lazy: the setters only mark the instance, the getters evaluate when needed. */
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -224,6 +225,12 @@ static void reset_instance(ModelInstance *m) {
     RuntimeData *rt = RUNTIME(m);
     memset(rt->persistent, 0, rt->persistent_size);
     for (size_t k = 0; k < MODEL.n_time_events; k++) rt->threshold[k] = NAN; /* none yet */
+    /* An indicator no evaluation has written yet (its relation skipped by && or ?:) is that of a
+     * false relation at equality, never exactly zero: CVode deactivates a root function that
+     * is 0 where it starts, and one that becomes nonzero later is reactivated at its new value,
+     * so that the crossing it then makes is never seen (MSL Translational.Examples.Friction in
+     * Model Exchange: no event once the mass starts to slide). */
+    for (size_t k = 0; k < MODEL.n_event_indicators; k++) m->z[k] = -DBL_MIN;
     m->time = 0;
     m->mode = MODE_CONTINUOUS;
     m->tolerance = DEFAULT_TOLERANCE;

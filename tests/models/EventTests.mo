@@ -367,6 +367,14 @@ simulation cannot pass t = 2 limit.</p></html>"));
 torque f = J2 tau0/(J1 + J2); the step stays a time event through the index
 reduction.</p></html>"));
   end RigidPairStep;
+  model RelationFirstEvaluatedLater "Translational.Components.MassWithStopAndFriction's mode in small: a relation behind a condition (C evaluates it only once the condition holds), first evaluated at an event where it is false at equality"
+    Real v(start = 0, fixed = true) "Velocity: 0 until t = 0.5, then t - 0.5";
+    Boolean started = time > 0.5 "The force acts";
+    Boolean moving = started and v > 0 "v > 0 once started: true right after t = 0.5";
+  equation
+    der(v) = if started then 1 else 0;
+    annotation(Documentation(info = "<html><p>Before its first evaluation an event indicator must not be exactly 0: CVode deactivates a root function that is 0 where it starts, and misses the crossing it makes later (moving stayed false).</p></html>"));
+  end RelationFirstEvaluatedLater;
   annotation(Documentation(info = "<html><p>Test models of events: each checked in
 Co-Simulation and Model Exchange against its closed form (tests/test_events.py).</p></html>"));
 end EventTests;
