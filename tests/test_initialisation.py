@@ -273,6 +273,7 @@ def test_an_assert_in_a_when_clause_on_initial_is_checked_at_the_initialization(
     result, log = simulate_logged(fmu("AssertAtInitial"), fmi_type=interface, stop_time=2.0,
                                   output_interval=0.25, output=["x"], relative_tolerance=1e-10)
     assert result is not None, log
+    # (CVode's error at relative tolerance 1e-10 is 1.2e-7 of x at t = 2)
     np.testing.assert_allclose(result["x"], np.exp(-result["time"]), rtol=1e-6)
     assert result["x"][-1] < 0.5
     result, log = simulate_logged(fmu("AssertAtInitial"), fmi_type=interface, stop_time=2.0,

@@ -147,8 +147,8 @@ class _Reducer:
 
     def _as_refs(self, e):
         """e with der(x) written as the variable 'der(x)'."""
-        return _map_leaves(e, lambda node: ir.Ref(derivative_name(node.name))
-                           if isinstance(node, ir.Der) else node)
+        return ir.rewrite(e, lambda node: ir.Ref(derivative_name(node.name))
+                          if isinstance(node, ir.Der) else None)
 
     # ---- the steps ----
     def run(self) -> Reduction:
@@ -422,13 +422,13 @@ class _Reducer:
         state_set = set(states)
 
         def rewrite(e):
-            def leaf(node):
+            def leaf(node):   # der(x) as the variable 'der(x)', a state's derivative as der()
                 if isinstance(node, ir.Der):
                     node = ir.Ref(derivative_name(node.name))
                 if isinstance(node, ir.Ref) and self.integral_of.get(node.name) in state_set:
                     return ir.Der(self.integral_of[node.name])
-                return node
-            return _map_leaves(e, leaf)
+                return node if isinstance(node, ir.Ref) else None
+            return ir.rewrite(e, leaf)
 
         equations = []
         for e, residual in enumerate(self.equations):
@@ -559,26 +559,3 @@ def _independent_parts(rows: list, columns: list, jacobian: dict) -> list:
     for c in columns:
         parts.setdefault(root(("c", c)), ([], []))[1].append(c)
     return [part for part in parts.values() if part[0]]
-
-
-def _map_leaves(e, leaf):
-    """e with every Ref and Der node replaced by leaf(node)."""
-    if isinstance(e, (ir.Ref, ir.Der)):
-        return leaf(e)
-    if isinstance(e, ir.Op):
-        return ir.Op(e.op, tuple(_map_leaves(a, leaf) for a in e.args))
-    if isinstance(e, ir.Relation):   # its event indicator or time event kept
-        return replace(e, lhs=_map_leaves(e.lhs, leaf), rhs=_map_leaves(e.rhs, leaf))
-    if isinstance(e, ir.Delay):
-        return replace(e, value=_map_leaves(e.value, leaf),
-                       delay_time=_map_leaves(e.delay_time, leaf))
-    if isinstance(e, (ir.Call, ir.FunctionCall)):
-        return replace(e, args=tuple(_map_leaves(a, leaf) for a in e.args))
-    if isinstance(e, ir.If):
-        return ir.If(tuple((_map_leaves(c, leaf), _map_leaves(v, leaf)) for c, v in e.branches),
-                     _map_leaves(e.otherwise, leaf))
-    if isinstance(e, ir.ArrayArg) and e.elements:
-        return replace(e, elements=tuple(_map_leaves(x, leaf) for x in e.elements))
-    if isinstance(e, ir.Element):
-        return replace(e, subscripts=tuple(_map_leaves(s, leaf) for s in e.subscripts))
-    return e

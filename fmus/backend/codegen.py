@@ -859,8 +859,8 @@ class CModel:
         """C of a MixedBlock: its Reals with the discretes as they are, then the discretes,
         again while a discrete changes (at most MIXED_ITERATIONS times); where they still
         change, again with one change at a time (below); where that fails too, or the Reals
-        cannot be solved, a search over the Booleans the Reals decide (mixed_search); then an
-        error naming them.  Between events its relations are frozen and one pass is all."""
+        cannot be solved, a search over the Booleans the Reals decide (below); then an error
+        naming them.  Between events its relations are frozen and one pass is all."""
         names = [a.target for a in block.discretes]
         places = sorted({str(a.equation.location) for a in block.discretes})
         description = f"{block.index} ({', '.join(places[:3])}{', ...' if len(places) > 3 else ''})"
@@ -898,9 +898,11 @@ class CModel:
                      if b.target in set_pre]
             first_only.append(f"{inner}{'if' if position == 0 else 'else if'} "
                               f"({self.var(a.target)} != was_{k}) {{ {' '.join(back)} }}")
-        followers = {k for k, _ in of_reals}
-        follow = [line for k, a in enumerate(block.discretes) if k not in followers
-                  for line in self.assignment(a, inner, set_pre)]
+        decided = {k for k, _ in of_reals}
+
+        def follow(indent):   # the discretes of discretes alone, from those of the Reals
+            return [line for k, a in enumerate(block.discretes) if k not in decided
+                    for line in self.assignment(a, indent, set_pre)]
         declared = ", ".join(f"was_{k} = {self.var(n)}" for k, n in enumerate(names))
         more = (f" (and {len(names)} times as many, one change at a time)" if len(names) > 1
                 else "")
@@ -918,7 +920,7 @@ class CModel:
         if len(names) > 1:
             lines += ([f"{indent}    if (changed) {{   /* a cycle: one change at a time */",
                        f"{indent}      mixed_iterations = 0;",
-                       f"{indent}      do {{"] + first_only + follow + sweep(inner, failed)
+                       f"{indent}      do {{"] + first_only + follow(inner) + sweep(inner, failed)
                       + [f"{indent}      }} while (changed && ++mixed_iterations < "
                          f"{len(names)} * MIXED_ITERATIONS);",
                          f"{indent}    }}"])
@@ -936,13 +938,11 @@ class CModel:
                   for bit, (_, a) in enumerate(of_reals)]
         assume += [f"{deep}m->pre_b[{self.slots[a.target].vr}] = {self.slots[a.target].macro};"
                    for _, a in of_reals if a.target in set_pre]
-        follow_deep = [line for k, a in enumerate(block.discretes) if k not in followers
-                       for line in self.assignment(a, deep, set_pre)]
-        decided = ", ".join(a.target for _, a in of_reals)
+        booleans = ", ".join(a.target for _, a in of_reals)
         return (lines + [
             f"{indent}    if (changed) {{",
             f"{indent}    {label}: ;   /* no fixed point from the discretes as they were, or the Reals",
-            f"{indent}       * not solvable with them: every combination of {c_comment(decided)}",
+            f"{indent}       * not solvable with them: every combination of {c_comment(booleans)}",
             f"{indent}       * (the Booleans the Reals decide), the fewest changes first, until one",
             f"{indent}       * whose Reals are solvable gives those Booleans again */",
             f"{indent}        int found = 0;",
@@ -950,7 +950,7 @@ class CModel:
             f"{indent}          for (unsigned combination = 0; combination < {1 << len(of_reals)}u "
             "&& !found; combination++) {",
             f"{deep}if (mixed_changes(combination, entry) != changes) continue;"]
-            + assume + follow_deep + sweep(deep, f"goto {label}_next;") + [
+            + assume + follow(deep) + sweep(deep, f"goto {label}_next;") + [
             f"{deep}found = !changed;",
             f"{indent}          {label}_next: ;",
             f"{indent}          }}",
@@ -958,7 +958,7 @@ class CModel:
             f"{indent}        if (!found) {{",
             f"{indent}            mixed_trials_end(m);",
             f"{indent}            mixed_search_failed(m, {c_string(description)}, "
-            f"{c_string(decided)});",
+            f"{c_string(booleans)});",
             f"{indent}            {on_failure}",
             f"{indent}        }}",
             f"{indent}    }}",

@@ -12,7 +12,7 @@ is given has, in place and without a line added, N's elements and sections as C'
 written as `public` (what C declares after N stays public).  N being encapsulated, every name
 in it is found in N, its imports or its base classes, and so in C, which now holds them all; its
 elements were C's by the extends before.  Any other shape is left as it is (and rumoca's
-message stands).
+message stands); a reference to C.N from another class fails in rumoca, loudly, since N is gone.
 """
 from __future__ import annotations
 
@@ -31,7 +31,8 @@ def rewrite(path: str, text: str) -> tuple[str, list]:
     edits, inlined = [], []
     for info in index.classes.values():
         parent = index.classes.get(info.name.rpartition(".")[0])
-        if parent is None or info.last >= len(info.tokens):
+        if parent is None or info.last + 2 >= len(info.tokens) \
+                or info.tokens[info.last + 2].text != ";":   # no `end N;`
             continue
         found = _inlinable(parent, info)
         if found is not None:
@@ -79,8 +80,7 @@ def _inlinable(parent, info):
     annotation = _own_annotation(info)
     if annotation is not None:
         edits.append(annotation)
-    end_name = info.last + 1
-    edits.append((tokens[info.last].start, tokens[end_name + 1].start + 1, "public"))
+    edits.append((tokens[info.last].start, tokens[info.last + 2].start + 1, "public"))
     return edits
 
 
